@@ -1,0 +1,83 @@
+// Hermitian Toeplitz machinery for trigonometric moments (seed 000, Sec. 3–4.3, 5.1).
+// Every function here is O(m²) (or O(m²) per iteration), allocation-free and noexcept.
+// T is float (hot path) or double (reference path); both are instantiated in toeplitz.cpp.
+#pragma once
+
+#include <array>
+#include <span>
+
+#include "tofpipe/core/conventions.hpp"
+
+namespace tofpipe::core {
+
+/// Output of the Levinson–Durbin recursion on B = (b_{j-k}), size n = m + 1.
+template <class T>
+struct Levinson {
+  int m = 0;                                    ///< order (number of non-zero harmonics)
+  bool positive_definite = false;               ///< Prop. 1: b0 > 0 and all |κ_k| < 1
+  int failed_at = -1;                           ///< first k with |κ_k| ≥ 1 (or 0 if b0 ≤ 0); -1 if none
+  std::array<Complex<T>, kMaxOrder> reflection{};  ///< κ_1..κ_m at index 0..m-1
+  std::array<T, kMaxSize> prediction_error{};      ///< E_0 = b0, E_k = E_{k-1}(1 - |κ_k|²), k = 0..m
+  /// Monic forward predictor a (Szegő polynomial coefficients) of order m: a[0] = 1.
+  std::array<Complex<T>, kMaxSize> predictor{};
+  /// q = B⁻¹ e₀ = a / E_m (the vector in MESE Eq. 2; e₀ᵀ B⁻¹ e₀ = q[0] = 1 / E_m).
+  std::array<Complex<T>, kMaxSize> q{};
+};
+
+/// Levinson–Durbin on b[0..m]. Stops early (positive_definite = false, failed_at set) when B is
+/// not positive definite; the fields up to that order are still filled.
+template <class T>
+Levinson<T> levinson(std::span<const Complex<T>> b) noexcept;
+
+/// Proposition 1 test: B positive definite ⇔ b0 > 0 and every |κ_k| < 1.
+template <class T>
+bool is_positive_definite(std::span<const Complex<T>> b) noexcept;
+
+/// Smallest eigenvalue of B and a unit-norm eigenvector (Cybenko–Van Loan: Newton / bisection on
+/// the Levinson prediction error of B − λI). Converged = false if the iteration cap was hit
+/// (λ is then the best bracket midpoint and still finite).
+template <class T>
+struct MinEigen {
+  T lambda = 0;
+  std::array<Complex<T>, kMaxSize> vector{};  ///< c with B c = λ c, ‖c‖ = 1
+  int multiplicity_hint = 1;                   ///< > 1 when λ_min is (numerically) repeated
+  int iterations = 0;
+  bool converged = false;
+};
+template <class T>
+MinEigen<T> min_eigen(std::span<const Complex<T>> b) noexcept;
+
+/// λ_min of B with its main diagonal set to zero (Sec. 4.3). b[0] is ignored.
+template <class T>
+T min_eigen_zero_diagonal(std::span<const Complex<T>> b) noexcept;
+
+/// ε default of Sec. 6: λ_min ≥ 4·10⁻³·b0.
+inline constexpr double kDefaultRelativeBias = 4e-3;
+
+enum class BiasMode : unsigned char {
+  raise_b0,        ///< b0 := ε − λ_min(B with zero diagonal)  (Sec. 4.3)
+  scale_harmonics  ///< keep b0, scale b1..bm by s ∈ (0,1] so that λ_min(B) = ε
+};
+
+/// Result of biasing: whether anything changed, and the smallest eigenvalue afterwards.
+template <class T>
+struct BiasResult {
+  bool changed = false;
+  T lambda_min_before = 0;
+  T lambda_min_after = 0;
+  T scale = 1;  ///< scale applied to b1..bm (scale_harmonics), else 1
+};
+
+/// Biasing (Sec. 4.3): if λ_min(B) < ε (ε = relative_epsilon · b0), modify b in place so that
+/// λ_min = ε. Only changes b when needed.
+template <class T>
+BiasResult<T> bias(std::span<Complex<T>> b, T relative_epsilon = T(kDefaultRelativeBias),
+                   BiasMode mode = BiasMode::raise_b0) noexcept;
+
+/// Estimate b0 when it was not measured (Sec. 4.3): b0 = ε − λ_min(B with zero diagonal), with
+/// ε = relative_epsilon · (−λ_min(zero diagonal)) … see toeplitz.cpp for the exact rule.
+/// Writes b[0] and returns it.
+template <class T>
+T estimate_b0(std::span<Complex<T>> b, T relative_epsilon = T(kDefaultRelativeBias)) noexcept;
+
+}  // namespace tofpipe::core
