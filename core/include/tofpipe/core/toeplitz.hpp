@@ -13,21 +13,32 @@ namespace tofpipe::core {
 /// Output of the Levinson–Durbin recursion on B = (b_{j-k}), size n = m + 1.
 template <class T>
 struct Levinson {
-  int m = 0;                                    ///< order (number of non-zero harmonics)
-  bool positive_definite = false;               ///< Prop. 1: b0 > 0 and all |κ_k| < 1
-  int failed_at = -1;                           ///< first k with |κ_k| ≥ 1 (or 0 if b0 ≤ 0); -1 if none
+  int m = 0;                       ///< order (number of non-zero harmonics)
+  bool positive_definite = false;  ///< Prop. 1: b0 > 0 and all |κ_k| < 1
+  int failed_at = -1;              ///< first k with |κ_k| ≥ 1 (or 0 if b0 ≤ 0); -1 if none
   std::array<Complex<T>, kMaxOrder> reflection{};  ///< κ_1..κ_m at index 0..m-1
-  std::array<T, kMaxSize> prediction_error{};      ///< E_0 = b0, E_k = E_{k-1}(1 - |κ_k|²), k = 0..m
+  std::array<T, kMaxSize> prediction_error{};  ///< E_0 = b0, E_k = E_{k-1}(1 - |κ_k|²), k = 0..m
   /// Monic forward predictor a (Szegő polynomial coefficients) of order m: a[0] = 1.
   std::array<Complex<T>, kMaxSize> predictor{};
   /// q = B⁻¹ e₀ = a / E_m (the vector in MESE Eq. 2; e₀ᵀ B⁻¹ e₀ = q[0] = 1 / E_m).
+  /// Filled only when positive_definite; zero otherwise.
   std::array<Complex<T>, kMaxSize> q{};
+  /// ‖a_k‖² of the order-k predictor, k = 0..m (= −dE_k/dλ for B − λI, Cybenko–Van Loan).
+  std::array<T, kMaxSize> predictor_norm2{};
 };
+
+// Sign convention: with Δ_k = Σ_{l=0}^{k-1} b_{k-l} a_l, κ_k = −Δ_k / E_{k-1} and
+// a^{(k)} = [a^{(k-1)}; 0] + κ_k · [0; J conj(a^{(k-1)})], so that B_{k+1} a^{(k)} = E_k e₀.
 
 /// Levinson–Durbin on b[0..m]. Stops early (positive_definite = false, failed_at set) when B is
 /// not positive definite; the fields up to that order are still filled.
 template <class T>
 Levinson<T> levinson(std::span<const Complex<T>> b) noexcept;
+
+/// Levinson–Durbin on B − shift·I (b0 replaced by b0 − shift). Used by the eigen solver and by
+/// Pisarenko (the order-K predictor of B − λ_min I is a kernel vector). Same early stop as above.
+template <class T>
+Levinson<T> levinson_shifted(std::span<const Complex<T>> b, T shift) noexcept;
 
 /// Proposition 1 test: B positive definite ⇔ b0 > 0 and every |κ_k| < 1.
 template <class T>
@@ -40,12 +51,35 @@ template <class T>
 struct MinEigen {
   T lambda = 0;
   std::array<Complex<T>, kMaxSize> vector{};  ///< c with B c = λ c, ‖c‖ = 1
-  int multiplicity_hint = 1;                   ///< > 1 when λ_min is (numerically) repeated
+  int multiplicity_hint = 1;                  ///< > 1 when λ_min is (numerically) repeated
   int iterations = 0;
   bool converged = false;
+  /// Degree K of the kernel polynomial: the smallest order at which the recursion on B − λI
+  /// degenerates (section_excess[K] ≤ tolerance). vector = zero-padded order-K predictor / norm.
+  /// multiplicity_hint = m + 1 − K.
+  int order = 0;
+  T lower = 0;  ///< B − lower·I was verified positive definite (λ_min > lower)
+  T upper = 0;  ///< λ_min ≤ upper (Newton bound or a failed Levinson run)
+  T scale = 0;  ///< |b0| + 2 Σ|b_j| ≥ ‖B‖₂: all tolerances are relative to it
+  /// ρ_k = E_k(lower) / ‖a_k(lower)‖², k = 0..m: Rayleigh quotient of the zero-padded order-k
+  /// predictor minus `lower`; an upper bound of λ_min(B_{k+1}) − lower. Small ρ_k ⇔ k returns
+  /// (plus a uniform part) explain the first k harmonics already. Evidence for model selection.
+  std::array<T, kMaxSize> section_excess{};
 };
 template <class T>
 MinEigen<T> min_eigen(std::span<const Complex<T>> b) noexcept;
+
+/// Default relative tolerance (× scale) below which the recursion counts as degenerate at order
+/// K < m (repeated λ_min, fewer returns than m). It is the numerical resolution of Pisarenko:
+/// returns whose section excess falls below it merge.
+template <class T>
+constexpr T default_degeneracy_tolerance() noexcept {
+  return sizeof(T) >= 8 ? T(1e-11) : T(2e-5);
+}
+
+/// As above with an explicit degeneracy tolerance (relative to MinEigen::scale).
+template <class T>
+MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_tolerance) noexcept;
 
 /// λ_min of B with its main diagonal set to zero (Sec. 4.3). b[0] is ignored.
 template <class T>
@@ -69,14 +103,18 @@ struct BiasResult {
 };
 
 /// Biasing (Sec. 4.3): if λ_min(B) < ε (ε = relative_epsilon · b0), modify b in place so that
-/// λ_min = ε. Only changes b when needed.
+/// λ_min = ε. Only changes b when needed. Uses λ_min(B) = b0 + λ_min(A₀) and
+/// λ_min(b0·I + s·A₀) = b0 + s·λ_min(A₀) (s ≥ 0), so s = (b0 − ε)/(−λ_min(A₀)) in closed form.
+/// scale_harmonics falls back to raise_b0 when b0 ≤ ε; with b0 ≤ 0, ε = relative_epsilon ·
+/// (−λ_min(A₀)) (the estimate_b0 rule).
 template <class T>
 BiasResult<T> bias(std::span<Complex<T>> b, T relative_epsilon = T(kDefaultRelativeBias),
                    BiasMode mode = BiasMode::raise_b0) noexcept;
 
-/// Estimate b0 when it was not measured (Sec. 4.3): b0 = ε − λ_min(B with zero diagonal), with
-/// ε = relative_epsilon · (−λ_min(zero diagonal)) … see toeplitz.cpp for the exact rule.
-/// Writes b[0] and returns it.
+/// Estimate b0 when it was not measured (Sec. 4.3): b0 = ε − λ_min(A₀), A₀ = B with zero
+/// diagonal, with ε = relative_epsilon · (−λ_min(A₀)) — the uniform part is a fixed fraction of
+/// the harmonics' own scale, so b0 = (1 + relative_epsilon)·(−λ_min(A₀)) and λ_min(B) = ε
+/// afterwards. b[0] is ignored on input; writes b[0] and returns it (0 for bad input).
 template <class T>
 T estimate_b0(std::span<Complex<T>> b, T relative_epsilon = T(kDefaultRelativeBias)) noexcept;
 
