@@ -17,6 +17,7 @@ struct ChunkInfo {
   std::uint32_t chunk_info_version;        ///< kChunkInfoVersion
   std::uint64_t layout_hash;               ///< the message's layout hash
   std::uint64_t payload_size;              ///< sizeof the message [bytes]
+  std::uint64_t publisher_id;              ///< unique per publisher on the host (pid << 20 | n)
   std::uint64_t publish_sequence;          ///< 0,1,2,... per publisher: gaps are drops
   std::uint64_t stamp_publish_ns;          ///< CLOCK_MONOTONIC at publish() [ns]
 

@@ -26,6 +26,7 @@ enum class TransportError : std::uint8_t {
   config_error,             ///< the RouDi toml could not be read or parsed
   spawn_failed,             ///< could not start iox-roudi
   io_error,                 ///< a system call failed
+  too_many_held,  ///< take(): this subscriber already holds the most samples iceoryx allows
 };
 
 constexpr std::string_view to_string(TransportError e) noexcept {
@@ -58,6 +59,8 @@ constexpr std::string_view to_string(TransportError e) noexcept {
       return "spawn_failed";
     case TransportError::io_error:
       return "io_error";
+    case TransportError::too_many_held:
+      return "too_many_held";
   }
   return "unknown";
 }
