@@ -126,6 +126,20 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
   hi = newton_upper(at_lo, lo, hi);
   bool hi_evaluated = false;
   Levinson<T> at_hi;
+  // Valid data have λ_min ≥ 0 and sparse data λ_min ≈ 0: the plain recursion (shift 0) is the
+  // most informative first probe, far better than the Gershgorin bound.
+  if (lo < T(0) && hi > T(0)) {
+    const Levinson<T> at_zero = levinson_shifted<T>(b, T(0));
+    if (at_zero.positive_definite) {
+      lo = T(0);
+      at_lo = at_zero;
+      hi = newton_upper(at_lo, lo, hi);
+    } else {
+      hi = T(0);
+      at_hi = at_zero;
+      hi_evaluated = true;
+    }
+  }
   const T stop_width = T(4) * eps * scale;
   constexpr int kMaxIterations = 100;
   // Widths after the last three evaluations: if three evaluations did not halve the bracket,
@@ -145,6 +159,9 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
       const T e_lo = at_lo.prediction_error[j];
       const T e_hi = at_hi.prediction_error[j];
       x = (e_lo - e_hi > T(0)) ? lo + e_lo * (hi - lo) / (e_lo - e_hi) : T(0.5) * (lo + hi);
+      // Near a (numerically fuzzy) root the secant lands next to hi and fails again through
+      // rounding: stay at least the rounding floor below hi so the next PD point closes the gap.
+      x = std::min(x, hi - stop_width);
       const bool slow = (hi - lo) > T(0.5) * width_history[it % 3];
       if (!(x > lo && x < hi) || slow) x = T(0.5) * (lo + hi);
     }
@@ -163,7 +180,7 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
     }
     width_history[it % 3] = hi - lo;  // read back three evaluations later
   }
-  r.iterations = it;
+  r.iterations = it + 1;  // + the probe at shift 0 (the Gershgorin run is not counted)
   r.lower = lo;
   r.upper = hi;
   r.lambda = lo + T(0.5) * (hi - lo);
