@@ -1,0 +1,141 @@
+// Batch (structure-of-arrays) range API: what the range node calls per row or tile.
+//
+//   BatchParams params{.method = Method::mese, .m = 4, .base_frequency_hz = 23e6};
+//   BatchSolver solver(params);           // prepare(): validates, throws std::invalid_argument
+//   solver.run(moments, outputs);         // noexcept, allocation-free, never NaN
+//
+// Inputs: for each harmonic j = 0..m a span of re and a span of im over the pixels (b_j of our
+// convention, conventions.hpp; b_0 is real, im[0] may be empty). Outputs: spans over the same
+// pixels; an empty output span is simply not written. Per pixel:
+//   range      [m]  first return / first MESE peak above the relative threshold (0 if none)
+//   amplitude        weight of that return in moment units (MESE: b₀ after biasing)
+//   direct           weight of the direct (first) return (Sec. 5.1); naive/two_frequency: =
+//   amplitude indirect         sum of the other returns' weights (naive/two_frequency: 0, not
+//   separable) returns          number of returns found (MESE: number of peaks above the threshold)
+//   confidence       ∈ [0, 1] where the method has one (see Method), else 0 ("not computed")
+//   status           PixelStatus as uint8
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include "tofpipe/core/baselines.hpp"
+#include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/status.hpp"
+#include "tofpipe/core/toeplitz.hpp"
+
+namespace tofpipe::core {
+
+enum class Method : std::uint8_t {
+  naive,          ///< arg b_1 at the base frequency (seed 002 Eq. 4); confidence: not computed
+  two_frequency,  ///< unwrapping of two harmonics (or two configured frequencies)
+  two_dirac,      ///< closed-form two-Dirac fit from b_1..b_4 (needs m ≥ 4)
+  mese,           ///< first local maximum of the MESE above the threshold (Sec. 5.3)
+  pisarenko,      ///< first Pisarenko return above the threshold (Sec. 5.1)
+  adaptive,       ///< per pixel: single / sparse (Pisarenko) / diffuse (MESE) by model selection
+};
+
+std::string_view to_string(Method method) noexcept;
+/// "naive", "two_frequency", "two_dirac", "mese", "pisarenko", "adaptive".
+std::optional<Method> method_from_string(std::string_view name) noexcept;
+
+/// Structure-of-arrays moments of a run of pixels.
+struct MomentSpans {
+  std::array<std::span<const float>, kMaxSize> re{};  ///< re[j][pixel], j = 0..m
+  std::array<std::span<const float>, kMaxSize> im{};  ///< im[j][pixel]; im[0] may be empty
+};
+
+/// Structure-of-arrays outputs; every non-empty span must have the pixel count.
+struct BatchOutputs {
+  std::span<float> range{};
+  std::span<float> amplitude{};
+  std::span<float> direct{};
+  std::span<float> indirect{};
+  std::span<std::uint8_t> returns{};
+  std::span<float> confidence{};
+  std::span<std::uint8_t> status{};
+};
+
+struct BatchParams {
+  Method method = Method::mese;
+  int m = 0;                     ///< number of harmonics 1..kMaxOrder
+  double base_frequency_hz = 0;  ///< f [Hz] of harmonic 1
+  /// |b_1| (naive), or b₀ (MESE/Pisarenko) at or below this → no_signal [moment units].
+  float min_amplitude = 0;
+  /// A return / peak counts if its weight (density) ≥ this × the strongest (Sec. 5.1, 5.3).
+  float relative_threshold = 0.1f;
+
+  // MESE / Pisarenko / adaptive: biasing (Sec. 4.3).
+  bool apply_bias = true;  ///< bias b before MESE so that λ_min ≥ ε (Sec. 6 does)
+  float relative_bias = float(kDefaultRelativeBias);
+  BiasMode bias_mode = BiasMode::raise_b0;
+  bool estimate_b0 = false;  ///< b₀ was not measured: estimate it (Sec. 4.3) before anything
+
+  // two_frequency: which two harmonics (j_low < j_high ≤ m) carry the two frequencies, and
+  // optionally their true frequencies when they are not j·f (e.g. 16 and 23 MHz in slots 1, 2).
+  int harmonic_low = 1;
+  int harmonic_high = 2;
+  double low_frequency_hz = 0;   ///< 0 → harmonic_low · base_frequency_hz
+  double high_frequency_hz = 0;  ///< 0 → harmonic_high · base_frequency_hz
+  double max_range_m = 0;        ///< 0 → extended unambiguous range c/(2 gcd)
+  double noise_sigma = 1e-2;     ///< per real component of b (weights, χ² test)
+  double ambiguity_margin_chi2 = 9.0;
+
+  // two_dirac
+  float singular_tolerance = 1e-4f;
+  float min_separation_rad = 0.05f;
+};
+
+/// Result of one pixel (what run() writes into the spans).
+struct PixelResult {
+  float range = 0;
+  float amplitude = 0;
+  float direct = 0;
+  float indirect = 0;
+  std::uint8_t returns = 0;
+  float confidence = 0;
+  PixelStatus status = PixelStatus::no_signal;
+};
+
+class BatchSolver {
+ public:
+  BatchSolver() = default;
+  /// = prepare(params).
+  explicit BatchSolver(const BatchParams& params);
+
+  /// Validates params and precomputes; throws std::invalid_argument naming the field and value.
+  void prepare(const BatchParams& params);
+
+  /// Solves every pixel. Returns false (and writes nothing) if the solver is not prepared, a
+  /// needed input span is missing or the spans differ in length. noexcept, allocation-free.
+  bool run(const MomentSpans& moments, const BatchOutputs& outputs) const noexcept;
+
+  /// One pixel, b[0..m] (b.size() must be m + 1; else bad_parameter). run() is exactly this
+  /// per pixel.
+  PixelResult solve_pixel(std::span<const Complex<float>> b) const noexcept;
+
+  /// Number of pixels of a MomentSpans (0 when the shapes are inconsistent).
+  std::size_t pixel_count(const MomentSpans& moments) const noexcept;
+
+  const BatchParams& params() const noexcept { return params_; }
+  bool prepared() const noexcept { return prepared_; }
+
+ private:
+  PixelResult solve_naive(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_two_frequency(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_two_dirac(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_mese(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_pisarenko(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_adaptive(std::span<const Complex<float>> b) const noexcept;
+
+  BatchParams params_;
+  bool prepared_ = false;
+  std::optional<TwoFrequencyUnwrapper> unwrapper_;
+  TwoDiracParams<float> two_dirac_params_;
+};
+
+}  // namespace tofpipe::core

@@ -1,0 +1,255 @@
+// Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
+#include "tofpipe/core/batch.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace tofpipe::core {
+
+namespace {
+
+constexpr std::array<std::string_view, 6> kMethodNames = {"naive", "two_frequency", "two_dirac",
+                                                          "mese",  "pisarenko",     "adaptive"};
+
+[[noreturn]] void fail(const std::string& what) {
+  throw std::invalid_argument("BatchSolver::prepare: " + what);
+}
+
+std::string str(double v) {
+  return std::to_string(v);
+}
+
+// Bounded copy of a float result (the methods already avoid NaN; this is the last guard).
+float finite_or_zero(float v) noexcept {
+  return std::isfinite(v) ? v : 0.0f;
+}
+
+PixelResult from_estimate(const RangeEstimate<float>& e) noexcept {
+  PixelResult r;
+  r.status = e.status;
+  if (e.status == PixelStatus::ok) {
+    r.range = e.range;
+    r.amplitude = e.amplitude;
+    r.direct = e.amplitude;
+    r.returns = 1;
+  } else {
+    r.amplitude = finite_or_zero(e.amplitude);
+  }
+  return r;
+}
+
+}  // namespace
+
+std::string_view to_string(Method method) noexcept {
+  const auto i = static_cast<std::size_t>(method);
+  return i < kMethodNames.size() ? kMethodNames[i] : std::string_view("unknown");
+}
+
+std::optional<Method> method_from_string(std::string_view name) noexcept {
+  for (std::size_t i = 0; i < kMethodNames.size(); ++i)
+    if (kMethodNames[i] == name) return static_cast<Method>(i);
+  return std::nullopt;
+}
+
+BatchSolver::BatchSolver(const BatchParams& params) {
+  prepare(params);
+}
+
+void BatchSolver::prepare(const BatchParams& params) {
+  prepared_ = false;
+  unwrapper_.reset();
+  if (static_cast<std::size_t>(params.method) >= kMethodNames.size())
+    fail("method " + std::to_string(static_cast<int>(params.method)) + " is not a Method");
+  if (params.m < 1 || params.m > kMaxOrder)
+    fail("m must be in 1.." + std::to_string(kMaxOrder) + ", got " + std::to_string(params.m));
+  if (!(params.base_frequency_hz > 0.0) || !std::isfinite(params.base_frequency_hz))
+    fail("base_frequency_hz must be > 0, got " + str(params.base_frequency_hz));
+  if (!(params.min_amplitude >= 0.0f) || !std::isfinite(params.min_amplitude))
+    fail("min_amplitude must be >= 0, got " + str(params.min_amplitude));
+  if (!(params.relative_threshold >= 0.0f && params.relative_threshold < 1.0f))
+    fail("relative_threshold must be in [0, 1), got " + str(params.relative_threshold));
+  if (!(params.relative_bias > 0.0f && params.relative_bias < 1.0f))
+    fail("relative_bias (ε / b0) must be in (0, 1), got " + str(params.relative_bias));
+
+  switch (params.method) {
+    case Method::naive:
+      break;
+    case Method::two_frequency: {
+      if (params.harmonic_low < 1 || params.harmonic_high <= params.harmonic_low ||
+          params.harmonic_high > params.m)
+        fail("two_frequency needs 1 <= harmonic_low < harmonic_high <= m = " +
+             std::to_string(params.m) + ", got " + std::to_string(params.harmonic_low) + ", " +
+             std::to_string(params.harmonic_high));
+      TwoFrequencyConfig config;
+      config.low_frequency_hz = params.low_frequency_hz > 0.0
+                                    ? params.low_frequency_hz
+                                    : params.harmonic_low * params.base_frequency_hz;
+      config.high_frequency_hz = params.high_frequency_hz > 0.0
+                                     ? params.high_frequency_hz
+                                     : params.harmonic_high * params.base_frequency_hz;
+      config.max_range_m = params.max_range_m;
+      config.noise_sigma = params.noise_sigma;
+      config.ambiguity_margin_chi2 = params.ambiguity_margin_chi2;
+      config.min_amplitude = params.min_amplitude;
+      try {
+        unwrapper_.emplace(config);
+      } catch (const std::invalid_argument& e) {
+        fail(std::string("two_frequency: ") + e.what());
+      }
+      break;
+    }
+    case Method::two_dirac:
+      if (params.m < 4)
+        fail("two_dirac needs b_1..b_4 (m >= 4), got m = " + std::to_string(params.m));
+      if (!(params.singular_tolerance > 0.0f) || !(params.min_separation_rad >= 0.0f))
+        fail("two_dirac: singular_tolerance must be > 0 and min_separation_rad >= 0, got " +
+             str(params.singular_tolerance) + ", " + str(params.min_separation_rad));
+      two_dirac_params_ = {.relative_weight_threshold = params.relative_threshold,
+                           .singular_tolerance = params.singular_tolerance,
+                           .min_separation_rad = params.min_separation_rad,
+                           .min_amplitude = params.min_amplitude};
+      break;
+    case Method::mese:
+    case Method::pisarenko:
+    case Method::adaptive:
+      fail("method '" + std::string(to_string(params.method)) +
+           "' is not available in this build yet");
+  }
+  params_ = params;
+  prepared_ = true;
+}
+
+std::size_t BatchSolver::pixel_count(const MomentSpans& moments) const noexcept {
+  const std::size_t n = moments.re[0].size();
+  for (int j = 1; j <= params_.m; ++j)
+    if (moments.re[j].size() != n || moments.im[j].size() != n) return 0;
+  if (!moments.im[0].empty() && moments.im[0].size() != n) return 0;
+  return n;
+}
+
+bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const noexcept {
+  if (!prepared_) return false;
+  const std::size_t n = pixel_count(moments);
+  if (n == 0) {
+    // Either an empty run (nothing to do) or inconsistent input spans (refused).
+    bool all_empty = moments.im[0].empty();
+    for (int j = 0; j <= params_.m; ++j)
+      all_empty = all_empty && moments.re[j].empty() && moments.im[j].empty();
+    return all_empty;
+  }
+  const auto fits = [n](auto span) { return span.empty() || span.size() == n; };
+  if (!fits(out.range) || !fits(out.amplitude) || !fits(out.direct) || !fits(out.indirect) ||
+      !fits(out.returns) || !fits(out.confidence) || !fits(out.status))
+    return false;
+  const int size = params_.m + 1;
+  std::array<Complex<float>, kMaxSize> b{};
+  for (std::size_t p = 0; p < n; ++p) {
+    // b₀ is real by definition (h is real); an imaginary part there is ignored.
+    b[0] = Complex<float>(moments.re[0][p], 0.0f);
+    for (int j = 1; j < size; ++j) b[j] = Complex<float>(moments.re[j][p], moments.im[j][p]);
+    const PixelResult r = solve_pixel(std::span<const Complex<float>>(b.data(), size));
+    if (!out.range.empty()) out.range[p] = r.range;
+    if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
+    if (!out.direct.empty()) out.direct[p] = r.direct;
+    if (!out.indirect.empty()) out.indirect[p] = r.indirect;
+    if (!out.returns.empty()) out.returns[p] = r.returns;
+    if (!out.confidence.empty()) out.confidence[p] = r.confidence;
+    if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
+  }
+  return true;
+}
+
+PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const noexcept {
+  PixelResult result;
+  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1)) {
+    result.status = PixelStatus::bad_parameter;
+    return result;
+  }
+  for (const auto& z : b) {
+    if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) {
+      result.status = PixelStatus::invalid_measurement;
+      return result;
+    }
+  }
+  switch (params_.method) {
+    case Method::naive:
+      result = solve_naive(b);
+      break;
+    case Method::two_frequency:
+      result = solve_two_frequency(b);
+      break;
+    case Method::two_dirac:
+      result = solve_two_dirac(b);
+      break;
+    case Method::mese:
+      result = solve_mese(b);
+      break;
+    case Method::pisarenko:
+      result = solve_pisarenko(b);
+      break;
+    case Method::adaptive:
+      result = solve_adaptive(b);
+      break;
+  }
+  // Last guard of the house rule: nothing non-finite leaves the core.
+  result.range = finite_or_zero(result.range);
+  result.amplitude = finite_or_zero(result.amplitude);
+  result.direct = finite_or_zero(result.direct);
+  result.indirect = finite_or_zero(result.indirect);
+  result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
+  return result;
+}
+
+PixelResult BatchSolver::solve_naive(std::span<const Complex<float>> b) const noexcept {
+  return from_estimate(naive_range(b[1], params_.base_frequency_hz, params_.min_amplitude));
+}
+
+PixelResult BatchSolver::solve_two_frequency(std::span<const Complex<float>> b) const noexcept {
+  const auto e = unwrapper_->solve(b[params_.harmonic_low], b[params_.harmonic_high]);
+  PixelResult r;
+  r.status = e.status;
+  r.amplitude = e.amplitude;
+  if (e.status == PixelStatus::ok || e.status == PixelStatus::ambiguous) {
+    // An ambiguous pixel still carries the best candidate (bounded), flagged.
+    r.range = e.range;
+    r.direct = e.amplitude;
+    r.returns = 1;
+  }
+  return r;
+}
+
+PixelResult BatchSolver::solve_two_dirac(std::span<const Complex<float>> b) const noexcept {
+  const auto fit = two_dirac_fit<float>(b, params_.base_frequency_hz, two_dirac_params_);
+  PixelResult r;
+  r.status = fit.status;
+  r.returns = static_cast<std::uint8_t>(fit.returns);
+  if (fit.returns > 0) {
+    r.range = fit.first.range;
+    r.amplitude = fit.first.amplitude;
+    r.direct = fit.first.amplitude;
+    r.indirect = fit.weight[0] + fit.weight[1] - fit.first.amplitude;
+  }
+  return r;
+}
+
+PixelResult BatchSolver::solve_mese(std::span<const Complex<float>>) const noexcept {
+  PixelResult r;
+  r.status = PixelStatus::bad_parameter;
+  return r;
+}
+
+PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>>) const noexcept {
+  PixelResult r;
+  r.status = PixelStatus::bad_parameter;
+  return r;
+}
+
+PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>>) const noexcept {
+  PixelResult r;
+  r.status = PixelStatus::bad_parameter;
+  return r;
+}
+
+}  // namespace tofpipe::core

@@ -1,0 +1,267 @@
+// Batch SoA API: run() equals the per-pixel method calls, bad parameters fail at prepare(), and
+// garbage input (random, zero, huge finite) never produces NaN/inf.
+#include "tofpipe/core/batch.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "tofpipe/core/baselines.hpp"
+
+namespace tofpipe::core {
+namespace {
+
+using Cf = Complex<float>;
+
+// Pixels as b[0..m] plus their SoA view.
+struct Tile {
+  int m = 0;
+  std::vector<std::vector<Cf>> pixels;
+  std::array<std::vector<float>, kMaxSize> re, im;
+
+  MomentSpans spans() const {
+    MomentSpans s;
+    for (int j = 0; j <= m; ++j) {
+      s.re[j] = re[j];
+      s.im[j] = im[j];
+    }
+    return s;
+  }
+  void build_soa() {
+    for (int j = 0; j <= m; ++j) {
+      re[j].clear();
+      im[j].clear();
+      for (const auto& b : pixels) {
+        re[j].push_back(b[j].real());
+        im[j].push_back(b[j].imag());
+      }
+    }
+  }
+};
+
+// Sparse + uniform responses with noise: K ≤ 3 returns, uniform part, Gaussian noise.
+Tile realistic_tile(int m, std::size_t count, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> phase(0.2, 5.5), weight(0.2, 1.0), uniform(0.0, 0.3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  Tile tile;
+  tile.m = m;
+  for (std::size_t p = 0; p < count; ++p) {
+    std::vector<Complex<double>> b(m + 1);
+    const int returns = 1 + int(p % 3);
+    for (int k = 0; k < returns; ++k) {
+      const double w = weight(rng) / (k + 1), phi = phase(rng);
+      for (int j = 0; j <= m; ++j) b[j] += std::polar(w, j * phi);
+    }
+    b[0] += uniform(rng);  // a uniform part of total mass U adds U to b₀ and nothing to b_j≥1
+    std::vector<Cf> bf(m + 1);
+    for (int j = 0; j <= m; ++j)
+      bf[j] = Cf(float(b[j].real() + noise(rng)), j == 0 ? 0.0f : float(b[j].imag() + noise(rng)));
+    tile.pixels.push_back(bf);
+  }
+  tile.build_soa();
+  return tile;
+}
+
+struct Outputs {
+  std::vector<float> range, amplitude, direct, indirect, confidence;
+  std::vector<std::uint8_t> returns, status;
+  explicit Outputs(std::size_t n)
+      : range(n, -7),
+        amplitude(n, -7),
+        direct(n, -7),
+        indirect(n, -7),
+        confidence(n, -7),
+        returns(n, 99),
+        status(n, 99) {}
+  BatchOutputs spans() { return {range, amplitude, direct, indirect, returns, confidence, status}; }
+};
+
+BatchParams params_for(Method method, int m) {
+  BatchParams p;
+  p.method = method;
+  p.m = m;
+  p.base_frequency_hz = 23e6;
+  p.relative_threshold = 0.1f;
+  return p;
+}
+
+TEST(Batch, NaiveEqualsPerPixelCalls) {
+  const Tile tile = realistic_tile(3, 500, 1);
+  const BatchSolver solver(params_for(Method::naive, 3));
+  Outputs out(tile.pixels.size());
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+    const auto e = naive_range(tile.pixels[p][1], 23e6, 0.0f);
+    EXPECT_EQ(out.range[p], e.range);
+    EXPECT_EQ(out.amplitude[p], e.amplitude);
+    EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(e.status));
+    EXPECT_EQ(out.returns[p], 1);
+    EXPECT_EQ(out.confidence[p], 0.0f);
+  }
+}
+
+TEST(Batch, TwoDiracEqualsPerPixelCalls) {
+  const Tile tile = realistic_tile(4, 500, 2);
+  BatchParams params = params_for(Method::two_dirac, 4);
+  const BatchSolver solver(params);
+  Outputs out(tile.pixels.size());
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  const TwoDiracParams<float> fit_params{.relative_weight_threshold = params.relative_threshold,
+                                         .singular_tolerance = params.singular_tolerance,
+                                         .min_separation_rad = params.min_separation_rad};
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+    const auto fit = two_dirac_fit<float>(tile.pixels[p], 23e6, fit_params);
+    EXPECT_EQ(out.range[p], fit.returns > 0 ? fit.first.range : 0.0f);
+    EXPECT_EQ(out.direct[p], fit.returns > 0 ? fit.first.amplitude : 0.0f);
+    EXPECT_EQ(out.returns[p], fit.returns);
+    EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(fit.status));
+  }
+}
+
+TEST(Batch, TwoFrequencyEqualsPerPixelCalls) {
+  // Slots 1 and 2 carry 16 and 23 MHz (not harmonics): extended range c/(2·1 MHz).
+  Tile tile;
+  tile.m = 2;
+  std::vector<double> truth;
+  for (double d = 0.3; d < 140.0; d += 1.37) {
+    truth.push_back(d);
+    tile.pixels.push_back({Cf(1.0f, 0.0f), std::polar(1.0f, float(range_to_phase(d, 16e6))),
+                           std::polar(0.9f, float(range_to_phase(d, 23e6)))});
+  }
+  tile.build_soa();
+  BatchParams params = params_for(Method::two_frequency, 2);
+  params.base_frequency_hz = 16e6;
+  params.low_frequency_hz = 16e6;
+  params.high_frequency_hz = 23e6;
+  params.noise_sigma = 1e-3;
+  const BatchSolver solver(params);
+  const TwoFrequencyUnwrapper unwrapper(
+      {.low_frequency_hz = 16e6, .high_frequency_hz = 23e6, .noise_sigma = 1e-3});
+  Outputs out(tile.pixels.size());
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+    const auto e = unwrapper.solve(tile.pixels[p][1], tile.pixels[p][2]);
+    EXPECT_EQ(out.range[p], e.range);
+    EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(PixelStatus::ok));
+    EXPECT_NEAR(out.range[p], truth[p], 2e-3);
+  }
+}
+
+TEST(Batch, BadParametersFailAtPrepare) {
+  const auto rejects = [](BatchParams p) {
+    EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
+  };
+  BatchParams p = params_for(Method::naive, 3);
+  p.m = 0;
+  rejects(p);
+  p.m = kMaxOrder + 1;
+  rejects(p);
+  p = params_for(Method::naive, 3);
+  p.base_frequency_hz = 0;
+  rejects(p);
+  p = params_for(Method::naive, 3);
+  p.relative_threshold = 1.5f;
+  rejects(p);
+  p = params_for(Method::naive, 3);
+  p.min_amplitude = -1.0f;
+  rejects(p);
+  rejects(params_for(Method::two_dirac, 3));  // needs b_1..b_4
+  p = params_for(Method::two_frequency, 3);
+  p.harmonic_high = 4;  // > m
+  rejects(p);
+  p = params_for(Method::two_frequency, 3);
+  p.noise_sigma = 0;
+  rejects(p);
+  p = params_for(Method::naive, 3);
+  p.method = static_cast<Method>(42);
+  rejects(p);
+  // The message names the field and value.
+  try {
+    BatchParams bad = params_for(Method::naive, 3);
+    bad.m = 12;
+    BatchSolver solver(bad);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("m must be in 1..8, got 12"), std::string::npos);
+  }
+}
+
+TEST(Batch, ShapeMismatchWritesNothing) {
+  const Tile tile = realistic_tile(3, 10, 3);
+  const BatchSolver solver(params_for(Method::naive, 3));
+  Outputs out(tile.pixels.size());
+  MomentSpans spans = tile.spans();
+  spans.im[2] = spans.im[2].first(5);
+  EXPECT_FALSE(solver.run(spans, out.spans()));
+  EXPECT_EQ(out.range[0], -7.0f);
+  Outputs short_out(3);
+  EXPECT_FALSE(solver.run(tile.spans(), short_out.spans()));
+  EXPECT_TRUE(solver.run(MomentSpans{}, BatchOutputs{}));      // empty run
+  EXPECT_FALSE(BatchSolver{}.run(tile.spans(), out.spans()));  // not prepared
+  // Optional outputs: only status requested.
+  std::vector<std::uint8_t> status(tile.pixels.size(), 99);
+  EXPECT_TRUE(solver.run(tile.spans(), BatchOutputs{.status = status}));
+  EXPECT_EQ(status[0], static_cast<std::uint8_t>(PixelStatus::ok));
+}
+
+TEST(Batch, GarbageInputNeverProducesNaN) {
+  std::vector<BatchParams> configs;
+  for (int m : {3, 4, 8}) {
+    configs.push_back(params_for(Method::naive, m));
+    configs.push_back(params_for(Method::two_frequency, m));
+    configs.push_back(params_for(Method::two_dirac, m));
+  }
+  configs.erase(configs.begin() + 2);  // two_dirac at m = 3 is invalid
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> any(-1.0f, 1.0f);
+  for (const auto& params : configs) {
+    const BatchSolver solver(params);
+    Tile tile;
+    tile.m = params.m;
+    for (int p = 0; p < 3000; ++p) {
+      std::vector<Cf> b(params.m + 1);
+      const float scale = p % 4 == 0 ? 0.0f : (p % 4 == 1 ? 1e37f : (p % 4 == 2 ? 1.0f : 1e-35f));
+      for (auto& z : b) z = Cf(any(rng) * scale, any(rng) * scale);
+      tile.pixels.push_back(b);
+    }
+    tile.build_soa();
+    Outputs out(tile.pixels.size());
+    ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+    for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      ASSERT_TRUE(std::isfinite(out.range[p]) && std::isfinite(out.amplitude[p]) &&
+                  std::isfinite(out.direct[p]) && std::isfinite(out.indirect[p]))
+          << to_string(params.method) << " m=" << params.m << " pixel " << p;
+      ASSERT_GE(out.confidence[p], 0.0f);
+      ASSERT_LE(out.confidence[p], 1.0f);
+      ASSERT_LE(out.status[p], static_cast<std::uint8_t>(PixelStatus::bad_parameter));
+      if (p % 4 == 0) {
+        EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(PixelStatus::no_signal));
+      }
+    }
+  }
+}
+
+TEST(Batch, NonFiniteInputIsInvalidMeasurement) {
+  const BatchSolver solver(params_for(Method::naive, 3));
+  std::vector<Cf> b(4, Cf(1, 0));
+  b[2] = Cf(std::numeric_limits<float>::infinity(), 0);
+  const auto r = solver.solve_pixel(b);
+  EXPECT_EQ(r.status, PixelStatus::invalid_measurement);
+  EXPECT_EQ(r.range, 0.0f);
+  EXPECT_EQ(solver.solve_pixel(std::span<const Cf>(b).first(3)).status, PixelStatus::bad_parameter);
+}
+
+TEST(Batch, MethodNamesRoundTrip) {
+  for (auto m : {Method::naive, Method::two_frequency, Method::two_dirac, Method::mese,
+                 Method::pisarenko, Method::adaptive})
+    EXPECT_EQ(method_from_string(to_string(m)), m);
+  EXPECT_FALSE(method_from_string("fourier").has_value());
+}
+
+}  // namespace
+}  // namespace tofpipe::core
