@@ -1,0 +1,4 @@
+# Google Benchmark programs (the top-level CMake adds this folder when TOFPIPE_BUILD_BENCHMARKS is ON).
+# core_bench: pixels/s per range method and m via the batch API, ratio to the naive phase,
+# MESE dense density samples/s. Run: build/bench/core_bench (results in docs/benchmarks.md).
+tofpipe_benchmark(core_bench core_bench.cpp LIBS tofpipe::core)
