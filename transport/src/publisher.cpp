@@ -24,6 +24,7 @@ struct PublisherCore::Impl {
   TypeIdentity type;
   ChunkInfo info_template{};
   std::uint64_t next_sequence = 0;
+  std::uint32_t outstanding_loans = 0;  // loaned, neither published nor released
   PublisherStats stats;
 };
 
@@ -84,6 +85,13 @@ Result<PublisherCore> PublisherCore::create(std::string_view topic, const TypeId
 }
 
 void* PublisherCore::loan(TransportError& error) noexcept {
+  // iceoryx allows MAX_CHUNKS_ALLOCATED_PER_PUBLISHER_SIMULTANEOUSLY open loans; refuse the next
+  // one here rather than rely on iceoryx's error handler.
+  if (impl_->outstanding_loans >= iox::MAX_CHUNKS_ALLOCATED_PER_PUBLISHER_SIMULTANEOUSLY) {
+    ++impl_->stats.loan_failures;
+    error = TransportError::loan_failed;
+    return nullptr;
+  }
   auto chunk = impl_->publisher.loan(static_cast<std::uint32_t>(impl_->type.size),
                                      static_cast<std::uint32_t>(impl_->type.alignment),
                                      sizeof(ChunkInfo), alignof(ChunkInfo));
@@ -92,6 +100,7 @@ void* PublisherCore::loan(TransportError& error) noexcept {
     error = TransportError::loan_failed;
     return nullptr;
   }
+  ++impl_->outstanding_loans;
   void* payload = chunk.value();
   auto* info =
       static_cast<ChunkInfo*>(iox::mepoo::ChunkHeader::fromUserPayload(payload)->userHeader());
@@ -106,11 +115,13 @@ void PublisherCore::publish(void* payload) noexcept {
   info->publish_sequence = impl_->next_sequence++;
   info->stamp_publish_ns = monotonic_now_ns();
   impl_->publisher.publish(payload);
+  --impl_->outstanding_loans;
   ++impl_->stats.published;
 }
 
 void PublisherCore::release(void* payload) noexcept {
   impl_->publisher.release(payload);
+  --impl_->outstanding_loans;
 }
 
 bool PublisherCore::has_subscribers() const noexcept {

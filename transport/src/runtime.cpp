@@ -7,6 +7,7 @@
 
 #include <mutex>
 
+#include "iceoryx_hoofs/log/logmanager.hpp"
 #include "iceoryx_posh/runtime/posh_runtime.hpp"
 #include "tofpipe/transport/roudi.hpp"
 #include "tofpipe/transport/roudi_config.hpp"
@@ -67,6 +68,9 @@ Status init(const InitOptions& options) {
   s.name = name;
   // RouDi answers; registration takes a few ms. It can still block if RouDi dies in between —
   // a window of microseconds, accepted.
+  // iceoryx logs every segment mapping at debug level by default; keep warnings and errors.
+  iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn,
+                                                           iox::log::LogLevelOutput::kHideLogLevel);
   iox::runtime::PoshRuntime::initRuntime(iox::RuntimeName_t(iox::cxx::TruncateToCapacity, name));
   s.status = Status::success();
   return s.status;

@@ -12,7 +12,7 @@
 namespace tofpipe::transport {
 
 struct TopicInfo {
-  std::string topic;  ///< e.g. "/camera0/moments"
+  std::string topic{};  ///< e.g. "/camera0/moments"
 };
 
 /// Topics offered by tofpipe publishers on this host, sorted by name. Requires init().

@@ -68,7 +68,7 @@ constexpr std::string_view to_string(TransportError e) noexcept {
 /// An error code plus (on setup paths) a sentence saying what went wrong and how to fix it.
 struct Error {
   TransportError code = TransportError::ok;
-  std::string detail;  ///< empty on hot paths (no allocation)
+  std::string detail{};  ///< empty on hot paths (no allocation)
 
   /// "roudi_not_running: iox-roudi is not running; start it with ..."
   std::string message() const {

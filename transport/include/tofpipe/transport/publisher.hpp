@@ -21,10 +21,11 @@ namespace tofpipe::transport {
 
 struct PublisherOptions {
   /// Samples kept for subscribers that connect later and ask for history (0..16). Each kept
-  /// sample holds one mempool chunk; budget it in config/roudi.toml.
-  std::uint64_t history_capacity = 1;
+  /// sample holds one mempool chunk; budget it in config/roudi.toml. Frame topics: 0; latched
+  /// state (CapturePlan, CameraInfo, NodeStatus): 1.
+  std::uint64_t history_capacity = 0;
   /// iceoryx node name (diagnostics only). Empty: the runtime name.
-  std::string node_name;
+  std::string node_name{};
 };
 
 struct PublisherStats {

@@ -25,7 +25,7 @@ bool wait_for_roudi(std::chrono::milliseconds timeout) noexcept;
 std::string default_roudi_config_path();
 
 struct RoudiOptions {
-  std::string config_path;                        ///< empty: default_roudi_config_path()
+  std::string config_path{};                      ///< empty: default_roudi_config_path()
   std::string executable = "iox-roudi";           ///< looked up in PATH
   std::string log_level = "warning";              ///< iox-roudi -l
   std::chrono::milliseconds ready_timeout{5000};  ///< wait for the socket to accept

@@ -17,8 +17,8 @@ struct MempoolSpec {
 };
 
 struct RoudiConfig {
-  std::string path;
-  std::vector<MempoolSpec> mempools;  ///< all segments together, in file order
+  std::string path{};
+  std::vector<MempoolSpec> mempools{};  ///< all segments together, in file order
 
   /// Largest mempool `size` [bytes]; 0 if none.
   std::uint64_t largest_chunk_size() const noexcept;

@@ -14,12 +14,12 @@ namespace tofpipe::transport {
 struct InitOptions {
   /// iceoryx runtime name; unique per live process on this host (max 100 chars, no '/').
   /// Empty: "tofpipe_<pid>".
-  std::string app_name;
+  std::string app_name{};
   /// How long to wait for RouDi to answer on its socket before giving up.
   std::chrono::milliseconds roudi_wait{1500};
   /// RouDi config whose mempools bound the loan size (see roudi_config.hpp). Empty: the
   /// path from env TOFPIPE_ROUDI_CONFIG, else the repository's config/roudi.toml.
-  std::string roudi_config_path;
+  std::string roudi_config_path{};
 };
 
 /// Registers this process with RouDi. Idempotent (a second call with any name returns the first

@@ -9,7 +9,7 @@
 namespace tofpipe::transport {
 
 struct SharedMemoryLocation {
-  std::string segment;       ///< the mapped file, e.g. "/dev/shm/root"
+  std::string segment{};     ///< the mapped file, e.g. "/dev/shm/root"
   std::uint64_t offset = 0;  ///< byte offset of the pointer from the start of that file
 };
 

@@ -25,11 +25,11 @@ namespace tofpipe::transport {
 struct SubscriberOptions {
   /// Samples queued before the oldest is dropped (1..256). Each queued or held sample holds one
   /// mempool chunk; budget it in config/roudi.toml.
-  std::uint64_t queue_capacity = 4;
+  std::uint64_t queue_capacity = 2;
   /// Samples of the publisher's history to receive on connect (0 = only new ones).
   std::uint64_t history_request = 0;
   /// iceoryx node name (diagnostics only). Empty: the runtime name.
-  std::string node_name;
+  std::string node_name{};
 };
 
 struct SubscriberStats {

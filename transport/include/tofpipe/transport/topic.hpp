@@ -20,9 +20,9 @@ inline constexpr std::string_view kServiceInstance = "tofpipe";
 inline constexpr std::string_view kServiceEvent = "v1";
 
 struct ServiceTriple {
-  std::string service;
-  std::string instance;
-  std::string event;
+  std::string service{};
+  std::string instance{};
+  std::string event{};
 };
 
 /// Ok or invalid_topic_name with a detail saying which rule the name breaks.
