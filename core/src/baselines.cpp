@@ -44,6 +44,19 @@ T wrap_phase(T phase_rad) noexcept {
   return wrapped;
 }
 
+bool four_bucket_to_moment_batch(std::span<const float> i0, std::span<const float> i90,
+                                 std::span<const float> i180, std::span<const float> i270,
+                                 std::span<float> re, std::span<float> im) noexcept {
+  const std::size_t n = i0.size();
+  if (i90.size() != n || i180.size() != n || i270.size() != n || re.size() != n || im.size() != n)
+    return false;
+  for (std::size_t p = 0; p < n; ++p) {  // vectorises: two subtractions per pixel
+    re[p] = i0[p] - i180[p];
+    im[p] = i270[p] - i90[p];
+  }
+  return true;
+}
+
 template <class T>
 T four_bucket_phase(const FourBuckets<T>& q) noexcept {
   return wrap_phase(std::atan2(q.i270 - q.i90, q.i0 - q.i180));
@@ -61,8 +74,10 @@ RangeEstimate<T> naive_range(Complex<T> b, double frequency_hz, T min_amplitude)
     out.status = finite(b) ? PixelStatus::bad_parameter : PixelStatus::invalid_measurement;
     return out;
   }
-  const T amplitude = std::abs(b);
-  if (!std::isfinite(amplitude)) {  // |b| overflowed: huge but finite components
+  // |b| by sqrt of the norm (cheap); hypot only when the norm overflows (huge finite input).
+  const T norm = b.real() * b.real() + b.imag() * b.imag();
+  const T amplitude = std::isfinite(norm) ? std::sqrt(norm) : std::hypot(b.real(), b.imag());
+  if (!std::isfinite(amplitude)) {  // |b| itself overflows
     out.status = PixelStatus::invalid_measurement;
     return out;
   }
@@ -71,8 +86,12 @@ RangeEstimate<T> naive_range(Complex<T> b, double frequency_hz, T min_amplitude)
     out.status = PixelStatus::no_signal;
     return out;
   }
-  out.phase = wrap_phase(std::arg(b));
-  out.range = out.phase * meters_per_radian<T>(frequency_hz);
+  // atan2 ∈ [−π, π]: one conditional turn instead of fmod; 2π after rounding maps to 0.
+  T phase = std::atan2(b.imag(), b.real());
+  if (phase < T(0)) phase += T(kTwoPi);
+  if (phase >= T(kTwoPi)) phase = T(0);
+  out.phase = phase;
+  out.range = phase * meters_per_radian<T>(frequency_hz);
   out.status = PixelStatus::ok;
   return out;
 }

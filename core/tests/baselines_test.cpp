@@ -61,6 +61,27 @@ TEST(FourBucket, LinearMapHoldsForAMultipathResponse) {
   EXPECT_NEAR(std::abs(b - expected), 0.0, 1e-12);
 }
 
+TEST(FourBucket, BatchDemodulationMatchesPerPixel) {
+  std::vector<float> i0, i90, i180, i270;
+  for (int p = 0; p < 37; ++p) {
+    const auto q = quad_from_paper_model(1.0 + p, 0.1 * p, 5.0);
+    i0.push_back(float(q.i0));
+    i90.push_back(float(q.i90));
+    i180.push_back(float(q.i180));
+    i270.push_back(float(q.i270));
+  }
+  std::vector<float> re(37), im(37);
+  ASSERT_TRUE(four_bucket_to_moment_batch(i0, i90, i180, i270, re, im));
+  for (int p = 0; p < 37; ++p) {
+    const Cf b = four_bucket_to_moment(FourBuckets<float>{i0[p], i90[p], i180[p], i270[p]});
+    EXPECT_EQ(re[p], b.real());
+    EXPECT_EQ(im[p], b.imag());
+    EXPECT_NEAR(std::arg(Cd(re[p], im[p])), std::remainder(0.1 * p, kTwoPi), 1e-5);
+  }
+  std::vector<float> short_im(3);
+  EXPECT_FALSE(four_bucket_to_moment_batch(i0, i90, i180, i270, re, short_im));
+}
+
 TEST(NaiveRange, RangeFromMoment) {
   const double f = 23e6;
   for (double d = 0.0; d < unambiguous_range(f); d += 0.25) {

@@ -55,6 +55,12 @@ constexpr Complex<T> four_bucket_to_moment(const FourBuckets<T>& q) noexcept {
   return {q.i0 - q.i180, q.i270 - q.i90};
 }
 
+/// The same demodulation over a row of pixels (structure of arrays): re = i0 − i180,
+/// im = i270 − i90. All spans must have one length; returns false (writing nothing) otherwise.
+bool four_bucket_to_moment_batch(std::span<const float> i0, std::span<const float> i90,
+                                 std::span<const float> i180, std::span<const float> i270,
+                                 std::span<float> re, std::span<float> im) noexcept;
+
 /// Wraps a phase [rad] into [0, 2π); non-finite input gives 0. (Float rounding of −tiny + 2π
 /// would give exactly 2π; that is mapped to 0 so ranges never equal the unambiguous range.)
 template <class T>
