@@ -1,0 +1,2 @@
+# test_listener: subscribes to MomentFrames, checks their payload pattern and reports statistics.
+tofpipe_node(test_listener SOURCES main.cpp)

@@ -1,0 +1,41 @@
+# The `tofpipe` command line: launch, topic list|hz|echo, node list, doctor, moments.
+# Built into <build>/bin next to the nodes, where `tofpipe launch` finds them.
+find_package(CLI11 CONFIG REQUIRED)
+
+set(TOFPIPE_CLI_SOURCES
+    main.cpp
+    cli_common.cpp
+    launch_command.cpp
+    topic_command.cpp
+    node_command.cpp
+    doctor_command.cpp)
+set(TOFPIPE_CLI_LIBS tofpipe::launcher tofpipe::runtime tofpipe::transport tofpipe::msgs CLI11::CLI11)
+# `tofpipe moments` (moments_command.cpp, on tofpipe::core) joins when its source exists.
+option(TOFPIPE_CLI_MOMENTS "Build the `tofpipe moments` subcommand (needs tofpipe::core)" ON)
+if(TOFPIPE_CLI_MOMENTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/moments_command.cpp)
+  list(APPEND TOFPIPE_CLI_SOURCES moments_command.cpp)
+  if(TARGET tofpipe::core)
+    list(APPEND TOFPIPE_CLI_LIBS tofpipe::core)
+  endif()
+  set(TOFPIPE_CLI_HAS_MOMENTS 1)
+endif()
+tofpipe_executable(tofpipe SOURCES ${TOFPIPE_CLI_SOURCES} LIBS ${TOFPIPE_CLI_LIBS})
+if(TOFPIPE_CLI_HAS_MOMENTS)
+  target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_MOMENTS=1)
+endif()
+set_target_properties(tofpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# `tofpipe moments` test (engineer C): the command body through a CLI::App, no main needed.
+if(TOFPIPE_CLI_HAS_MOMENTS AND TOFPIPE_BUILD_TESTS)
+  tofpipe_test(moments_command_test moments_command_test.cpp LIBS tofpipe::core CLI11::CLI11)
+  target_sources(moments_command_test PRIVATE moments_command.cpp)
+  target_compile_definitions(moments_command_test PRIVATE
+    TOFPIPE_VECTORS_DIR="${PROJECT_SOURCE_DIR}/../shared/vectors")
+endif()
+
+if(TOFPIPE_CLI_HAS_MOMENTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/moments_command_test.cpp)
+  tofpipe_test(tofpipe_moments_command_test moments_command_test.cpp
+    LIBS tofpipe::core CLI11::CLI11)
+  if(TARGET tofpipe_moments_command_test)
+    target_sources(tofpipe_moments_command_test PRIVATE moments_command.cpp)
+  endif()
+endif()
