@@ -2,3 +2,4 @@
 # core_bench: pixels/s per range method and m via the batch API, ratio to the naive phase,
 # MESE dense density samples/s. Run: build/bench/core_bench (results in docs/benchmarks.md).
 tofpipe_benchmark(core_bench core_bench.cpp LIBS tofpipe::core)
+tofpipe_benchmark(transport_bench transport_bench.cpp LIBS tofpipe::transport tofpipe::msgs)

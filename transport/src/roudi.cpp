@@ -75,12 +75,14 @@ std::string default_roudi_config_path() {
   return TOFPIPE_DEFAULT_ROUDI_CONFIG;
 }
 
-RoudiProcess::RoudiProcess(RoudiProcess&& other) noexcept : pid_(std::exchange(other.pid_, -1)) {}
+RoudiProcess::RoudiProcess(RoudiProcess&& other) noexcept
+    : pid_(std::exchange(other.pid_, -1)), owner_(std::exchange(other.owner_, -1)) {}
 
 RoudiProcess& RoudiProcess::operator=(RoudiProcess&& other) noexcept {
   if (this != &other) {
     (void)stop();
     pid_ = std::exchange(other.pid_, -1);
+    owner_ = std::exchange(other.owner_, -1);
   }
   return *this;
 }
@@ -146,6 +148,10 @@ Result<RoudiProcess> RoudiProcess::ensure_running(const RoudiOptions& options) {
 
 Status RoudiProcess::stop(std::chrono::milliseconds timeout) {
   if (pid_ <= 0) return Status::success();
+  if (owner_ != ::getpid()) {  // a forked copy of the handle: the RouDi is not ours to stop
+    pid_ = -1;
+    return Status::success();
+  }
   const pid_t pid = std::exchange(pid_, -1);
   ::kill(pid, SIGTERM);
   const auto deadline = Clock::now() + timeout;

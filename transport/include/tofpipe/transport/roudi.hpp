@@ -4,6 +4,7 @@
 #pragma once
 
 #include <sys/types.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <string>
@@ -58,8 +59,9 @@ class RoudiProcess {
   Status stop(std::chrono::milliseconds timeout = std::chrono::milliseconds{3000});
 
  private:
-  explicit RoudiProcess(pid_t pid) noexcept : pid_(pid) {}
+  explicit RoudiProcess(pid_t pid) noexcept : pid_(pid), owner_(::getpid()) {}
   pid_t pid_ = -1;
+  pid_t owner_ = -1;  // only the process that started RouDi stops it (not a forked child)
 };
 
 }  // namespace tofpipe::transport
