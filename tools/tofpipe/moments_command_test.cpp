@@ -17,6 +17,11 @@
 #include <string>
 #include <vector>
 
+// The known-answer vectors live next to the repository (../shared/vectors).
+#ifndef TOFPIPE_VECTORS_DIR
+#define TOFPIPE_VECTORS_DIR TOFPIPE_SOURCE_DIR "/../shared/vectors"
+#endif
+
 namespace tofpipe::cli {
 namespace {
 
