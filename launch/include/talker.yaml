@@ -8,6 +8,7 @@ args:
   height: 120
   crash_after_frames: 0
   restart: on-failure
+  max_restarts: 5
 nodes:
   - name: $(arg name)
     type: test_talker
@@ -21,4 +22,4 @@ nodes:
     remap:
       moments: $(arg topic)
     restart: $(arg restart)
-    max_restarts: 5
+    max_restarts: $(arg max_restarts)

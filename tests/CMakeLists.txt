@@ -1,0 +1,13 @@
+# Multi-process integration tests of the launcher and the CLI. They run the built `tofpipe` and
+# node executables from <build>/bin. Tests that need iox-roudi carry the label "roudi" and run
+# serially (one RouDi per host); their fixture starts RouDi if none runs and stops what it started.
+if(NOT TOFPIPE_BUILD_TESTS OR NOT TARGET tofpipe)
+  return()
+endif()
+
+tofpipe_test(launch_errors_test launch_errors_test.cpp LIBS tofpipe::launcher TIMEOUT 120)
+tofpipe_test(launch_graph_test launch_graph_test.cpp
+  LIBS tofpipe::launcher tofpipe::transport LABELS roudi RUN_SERIAL TIMEOUT 180)
+foreach(test launch_errors_test launch_graph_test)
+  add_dependencies(${test} tofpipe tofpipe_nodes)
+endforeach()
