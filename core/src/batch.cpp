@@ -1,6 +1,8 @@
 // Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
 #include "tofpipe/core/batch.hpp"
 
+#include "tofpipe/core/pisarenko.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -111,13 +113,17 @@ void BatchSolver::prepare(const BatchParams& params) {
                            .min_separation_rad = params.min_separation_rad,
                            .min_amplitude = params.min_amplitude};
       break;
-    case Method::mese:
     case Method::pisarenko:
+      pisarenko_options_ = PisarenkoOptions<float>{};
+      pisarenko_options_.no_signal_level = params.min_amplitude;
+      break;
+    case Method::mese:
     case Method::adaptive:
       fail("method '" + std::string(to_string(params.method)) +
            "' is not available in this build yet");
   }
   params_ = params;
+  meters_per_radian_ = float(phase_to_range(1.0, params.base_frequency_hz));
   prepared_ = true;
 }
 
@@ -240,9 +246,41 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>>) const noexc
   return r;
 }
 
-PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>>) const noexcept {
+PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>> b) const noexcept {
+  std::array<Complex<float>, kMaxSize> moments{};
+  std::copy(b.begin(), b.end(), moments.begin());
+  const std::span<Complex<float>> work(moments.data(), b.size());
+  if (params_.estimate_b0) estimate_b0<float>(work, params_.relative_bias);
+  const PisarenkoResult<float> fit = pisarenko<float>(work, pisarenko_options_);
+  return first_return_of(fit);
+}
+
+PixelResult BatchSolver::first_return_of(const PisarenkoResult<float>& fit) const noexcept {
+  // Sec. 5.1: direct = first return whose weight is above the relative threshold; indirect =
+  // the sum of the other weights. Phases are ascending in [0, 2π).
   PixelResult r;
-  r.status = PixelStatus::bad_parameter;
+  r.status = fit.status;
+  float strongest = 0, total = 0;
+  for (int k = 0; k < fit.count; ++k) {
+    strongest = std::max(strongest, fit.weight[k]);
+    total += fit.weight[k];
+  }
+  int first = -1, above = 0;
+  for (int k = 0; k < fit.count; ++k) {
+    if (fit.weight[k] >= params_.relative_threshold * strongest && fit.weight[k] > 0.0f) {
+      if (first < 0) first = k;
+      ++above;
+    }
+  }
+  if (first < 0) {
+    if (r.status == PixelStatus::ok) r.status = PixelStatus::no_return;
+    return r;
+  }
+  r.range = fit.phase[first] * meters_per_radian_;
+  r.amplitude = fit.weight[first];
+  r.direct = fit.weight[first];
+  r.indirect = std::max(0.0f, total - fit.weight[first]);
+  r.returns = static_cast<std::uint8_t>(above);
   return r;
 }
 

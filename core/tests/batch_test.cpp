@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tofpipe/core/baselines.hpp"
+#include "tofpipe/core/pisarenko.hpp"
 
 namespace tofpipe::core {
 namespace {
@@ -152,6 +153,51 @@ TEST(Batch, TwoFrequencyEqualsPerPixelCalls) {
   }
 }
 
+TEST(Batch, PisarenkoEqualsPerPixelCalls) {
+  for (int m : {3, 4, 8}) {
+    const Tile tile = realistic_tile(m, 400, 10 + m);
+    const BatchSolver solver(params_for(Method::pisarenko, m));
+    Outputs out(tile.pixels.size());
+    ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+    for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      const auto fit = pisarenko<float>(tile.pixels[p]);
+      float strongest = 0, total = 0;
+      for (int k = 0; k < fit.count; ++k) {
+        strongest = std::max(strongest, fit.weight[k]);
+        total += fit.weight[k];
+      }
+      int first = -1;
+      for (int k = 0; k < fit.count && first < 0; ++k)
+        if (fit.weight[k] >= 0.1f * strongest && fit.weight[k] > 0) first = k;
+      ASSERT_GE(first, 0);
+      EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(fit.status));
+      EXPECT_FLOAT_EQ(out.range[p], float(phase_to_range(fit.phase[first], 23e6)));
+      EXPECT_EQ(out.direct[p], fit.weight[first]);
+      EXPECT_NEAR(out.indirect[p], total - fit.weight[first], 1e-6f * total);
+    }
+  }
+}
+
+TEST(Batch, PisarenkoRangeOfASparseResponse) {
+  // Theorem 2: two returns at 2 m and 4.5 m (weights 1, 0.5) are recovered exactly; range = 2 m.
+  Tile tile;
+  tile.m = 3;
+  std::vector<Cf> b(4);
+  for (int j = 0; j <= 3; ++j)
+    b[j] = Cf(std::polar(1.0, j * range_to_phase(2.0, 23e6)) +
+              std::polar(0.5, j * range_to_phase(4.5, 23e6)));
+  tile.pixels.push_back(b);
+  tile.build_soa();
+  const BatchSolver solver(params_for(Method::pisarenko, 3));
+  Outputs out(1);
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  EXPECT_EQ(out.status[0], static_cast<std::uint8_t>(PixelStatus::ok));
+  EXPECT_NEAR(out.range[0], 2.0f, 1e-3f);
+  EXPECT_NEAR(out.direct[0], 1.0f, 1e-3f);
+  EXPECT_NEAR(out.indirect[0], 0.5f, 1e-3f);
+  EXPECT_EQ(out.returns[0], 2);
+}
+
 TEST(Batch, BadParametersFailAtPrepare) {
   const auto rejects = [](BatchParams p) {
     EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
@@ -215,6 +261,7 @@ TEST(Batch, GarbageInputNeverProducesNaN) {
     configs.push_back(params_for(Method::naive, m));
     configs.push_back(params_for(Method::two_frequency, m));
     configs.push_back(params_for(Method::two_dirac, m));
+    configs.push_back(params_for(Method::pisarenko, m));
   }
   configs.erase(configs.begin() + 2);  // two_dirac at m = 3 is invalid
   std::mt19937 rng(17);

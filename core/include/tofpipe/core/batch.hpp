@@ -25,6 +25,7 @@
 
 #include "tofpipe/core/baselines.hpp"
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/status.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
@@ -131,11 +132,14 @@ class BatchSolver {
   PixelResult solve_mese(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_pisarenko(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_adaptive(std::span<const Complex<float>> b) const noexcept;
+  PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
 
   BatchParams params_;
   bool prepared_ = false;
   std::optional<TwoFrequencyUnwrapper> unwrapper_;
   TwoDiracParams<float> two_dirac_params_;
+  PisarenkoOptions<float> pisarenko_options_;
+  float meters_per_radian_ = 0;  // c / (4π f) [m/rad]
 };
 
 }  // namespace tofpipe::core
