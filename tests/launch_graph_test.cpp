@@ -4,6 +4,7 @@
 // The fixture starts RouDi if none runs and stops only what it started.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -106,6 +107,8 @@ TEST_F(LaunchGraph, DemoGraphDeliversFramesAndCtrlCStopsItWithin2s) {
   const auto stop_took = std::chrono::steady_clock::now() - interrupted;
   EXPECT_EQ(code, runtime::kExitOk) << launch.output();
   EXPECT_LT(stop_took, 2s) << launch.output();
+  std::printf("Ctrl-C to launcher exit: %.0f ms\n",
+              std::chrono::duration<double, std::milli>(stop_took).count());
   expect_all_gone(node_pids);
   const std::string out = launch.output();
   EXPECT_CONTAINS(out, "[launch] stopping the graph: received Interrupt");
@@ -161,6 +164,29 @@ TEST_F(LaunchGraph, KillingTheLauncherLeavesNoOrphans) {
   ::kill(launch.pid(), SIGKILL);  // no chance to clean up: PR_SET_PDEATHSIG must do it
   launch.wait_exit(5s);
   expect_all_gone(node_pids);
+}
+
+TEST_F(LaunchGraph, LauncherStartsRoudiWhenNoneRunsAndStopsOnlyThat) {
+  if (!roudi_->owns_child()) {
+    GTEST_SKIP() << "a RouDi this test did not start is running; it must not be stopped";
+  }
+  ASSERT_TRUE(roudi_->stop().ok());
+  ASSERT_FALSE(transport::roudi_running());
+  {
+    BackgroundTofpipe launch(
+        {"launch", source_path("launch/demo.yaml"), "--no-color", "topic:=" + topic_});
+    ASSERT_FALSE(launch.wait_for(R"(\[listener\] .*received [1-9]\d* frames on )", 20s).empty())
+        << launch.output();
+    EXPECT_CONTAINS(launch.output(), "[launch] started iox-roudi (pid ");
+    ::kill(launch.pid(), SIGINT);
+    EXPECT_EQ(launch.wait_exit(10s), runtime::kExitOk) << launch.output();
+    EXPECT_CONTAINS(launch.output(), "[launch] stopped iox-roudi");
+    EXPECT_FALSE(transport::roudi_running()) << "the launcher stops the RouDi it started";
+  }
+  // Give the remaining tests their RouDi back.
+  auto roudi = transport::RoudiProcess::ensure_running();
+  ASSERT_TRUE(roudi.has_value()) << roudi.error().message();
+  *roudi_ = std::move(roudi).value();
 }
 
 }  // namespace
