@@ -12,9 +12,9 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <random>
 #include <stdexcept>
@@ -96,20 +96,27 @@ BatchParams params_for(Method method, int m) {
   return p;
 }
 
-// ns per pixel of a solver on a tile, by a simple timed loop of at least `seconds`.
+// CPU time of this thread [s]: the 2-core machine is shared, so wall time would charge other
+// processes' load to the method being measured (Google Benchmark's rates are CPU time too).
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// CPU ns per pixel of a solver on a tile, by a simple loop of at least `seconds`.
 double measure_ns_per_pixel(const BatchSolver& solver, const Tile& tile, double seconds) {
   Outputs out;
   const MomentSpans spans = tile.spans();
   const BatchOutputs o = out.spans();
-  using clock = std::chrono::steady_clock;
   std::size_t pixels = 0;
-  const auto start = clock::now();
+  const double start = thread_cpu_seconds();
   double elapsed = 0;
   do {
     solver.run(spans, o);
     benchmark::DoNotOptimize(out.range.data());
     pixels += kTilePixels;
-    elapsed = std::chrono::duration<double>(clock::now() - start).count();
+    elapsed = thread_cpu_seconds() - start;
   } while (elapsed < seconds);
   return elapsed * 1e9 / double(pixels);
 }
@@ -143,14 +150,13 @@ void BM_Batch(benchmark::State& state, Method method) {
   Outputs out;
   const MomentSpans spans = tile.spans();
   const BatchOutputs o = out.spans();
-  const auto start = std::chrono::steady_clock::now();
+  const double start = thread_cpu_seconds();
   for (auto _ : state) {
     solver.run(spans, o);
     benchmark::DoNotOptimize(out.range.data());
     benchmark::ClobberMemory();
   }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = thread_cpu_seconds() - start;
   const double pixels = double(state.iterations()) * kTilePixels;
   state.SetItemsProcessed(static_cast<std::int64_t>(pixels));
   state.counters["px_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsRate);
