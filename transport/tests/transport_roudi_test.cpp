@@ -301,10 +301,14 @@ struct StaleMomentFrame {
 
 TEST(TransportRoudi, LayoutHashMismatchIsAClearError) {
   run_registered("LayoutHashMismatchIsAClearError", [] {
-    auto subscriber =
-        Subscriber<msgs::MomentFrame>::create("/test/mismatch", {.queue_capacity = 2});
+    auto subscriber = Subscriber<msgs::MomentFrame>::create(
+        "/test/mismatch", {.queue_capacity = 2, .history_request = 1});
     ASSERT_TRUE(subscriber) << subscriber.error().message();
-    auto publisher = Publisher<StaleMomentFrame>::create("/test/mismatch");
+    // An untyped reader (tofpipe topic echo) takes any chunk but does not vouch for its layout.
+    auto untyped =
+        UntypedSubscriber::create("/test/mismatch", {.queue_capacity = 2, .history_request = 1});
+    ASSERT_TRUE(untyped) << untyped.error().message();
+    auto publisher = Publisher<StaleMomentFrame>::create("/test/mismatch", {.history_capacity = 1});
     ASSERT_TRUE(publisher) << publisher.error().message();
     for (auto deadline = std::chrono::steady_clock::now() + 5s;
          !publisher->has_subscribers() && std::chrono::steady_clock::now() < deadline;) {
@@ -332,6 +336,14 @@ TEST(TransportRoudi, LayoutHashMismatchIsAClearError) {
     EXPECT_NE(why.find(got_hash), std::string::npos) << why;
     EXPECT_NE(why.find("rebuild"), std::string::npos) << why;
     EXPECT_FALSE(subscriber->has_data());  // the refused chunk went back to its pool
+
+    ASSERT_TRUE(untyped->wait_for_data(5s));
+    auto raw = untyped->take();
+    ASSERT_TRUE(raw) << to_string(raw.code());
+    EXPECT_EQ(raw->info().name(), "MomentFrame");
+    EXPECT_EQ(raw->size(), sizeof(StaleMomentFrame));
+    EXPECT_EQ(raw->type(), nullptr);    // the registry's MomentFrame has another hash
+    EXPECT_EQ(raw->header(), nullptr);  // so its bytes are not read as a header
   });
 }
 
