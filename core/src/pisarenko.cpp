@@ -10,16 +10,21 @@
 namespace tofpipe::core {
 namespace {
 
-constexpr int kMaxRows = 2 * kMaxSize;  // Re and Im of b_0..b_m
+constexpr int kMaxRows = 2 * kMaxSize;   // Re and Im of b_0..b_m
+constexpr int kMaxCols = 2 * kMaxOrder;  // phases and weights (Gauss–Newton refinement)
+
+template <class T>
+using Matrix = std::array<std::array<T, kMaxCols>, kMaxRows>;
+template <class T>
+using ColumnVector = std::array<T, kMaxCols>;
 
 /// Linear least squares min ‖A x − y‖₂ (rows × cols, real) by Householder QR. Columns whose
 /// diagonal of R falls below `rank_tolerance` · max diagonal are numerically dependent (returns
 /// closer than the data resolve): they get x = 0 and are reported in `dependent`.
 template <class T>
-void least_squares(std::array<std::array<T, kMaxOrder>, kMaxRows>& a, std::array<T, kMaxRows>& y,
-                   int rows, int cols, T rank_tolerance, std::array<T, kMaxOrder>& x,
-                   std::array<bool, kMaxOrder>& dependent) noexcept {
-  std::array<T, kMaxOrder> diagonal{};
+void least_squares(Matrix<T>& a, std::array<T, kMaxRows>& y, int rows, int cols, T rank_tolerance,
+                   ColumnVector<T>& x, std::array<bool, kMaxCols>& dependent) noexcept {
+  ColumnVector<T> diagonal{};
   for (int c = 0; c < cols; ++c) {
     T norm2 = 0;
     for (int r = c; r < rows; ++r) norm2 += a[r][c] * a[r][c];
@@ -94,7 +99,7 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
   const int rows = 2 * (m + 1);
   constexpr T eps = std::numeric_limits<T>::epsilon();
   for (int pass = 0; pass <= kMaxOrder && count > 0; ++pass) {
-    std::array<std::array<T, kMaxOrder>, kMaxRows> a{};
+    Matrix<T> a{};
     std::array<T, kMaxRows> y{};
     for (int j = 0; j <= m; ++j) {
       for (int k = 0; k < count; ++k) {
@@ -104,8 +109,10 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
       y[2 * j] = j == 0 ? b0_sparse : b[j].real();
       y[2 * j + 1] = j == 0 ? T(0) : b[j].imag();
     }
-    std::array<bool, kMaxOrder> dependent{};
-    least_squares(a, y, rows, count, T(64) * eps, weight, dependent);
+    std::array<bool, kMaxCols> dependent{};
+    ColumnVector<T> solution{};
+    least_squares(a, y, rows, count, T(64) * eps, solution, dependent);
+    for (int k = 0; k < count; ++k) weight[k] = solution[k];
     int kept = 0;
     for (int k = 0; k < count; ++k) {
       if (!std::isfinite(weight[k]) || weight[k] <= min_weight || dependent[k]) continue;
@@ -118,6 +125,68 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
     count = kept;
   }
   return count;
+}
+
+/// ‖b' − Σ_k w_k s(φ_k)‖² over j = 0..m (Eq. 4 with b0' = b0 − λ).
+template <class T>
+T residual_norm2(std::span<const Complex<T>> b, T b0_sparse, const std::array<T, kMaxOrder>& phase,
+                 const std::array<T, kMaxOrder>& weight, int count) noexcept {
+  T r2 = 0;
+  for (std::size_t j = 0; j < b.size(); ++j) {
+    Complex<T> model(0);
+    for (int k = 0; k < count; ++k) model += weight[k] * std::polar(T(1), T(j) * phase[k]);
+    const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
+    r2 += std::norm(target - model);
+  }
+  return r2;
+}
+
+/// Gauss–Newton on Eq. 4 in (φ_k, w_k) jointly, starting from the root/least-squares solution.
+/// The kernel polynomial's roots are ill-conditioned for close returns; polishing against the
+/// moments themselves restores full working accuracy. A step is kept only if it lowers the
+/// residual and keeps every weight positive.
+template <class T>
+void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>& phase,
+            std::array<T, kMaxOrder>& weight, int count, int iterations) noexcept {
+  const int m = static_cast<int>(b.size()) - 1;
+  const int rows = 2 * (m + 1);
+  constexpr T eps = std::numeric_limits<T>::epsilon();
+  T current = residual_norm2(b, b0_sparse, phase, weight, count);
+  for (int it = 0; it < iterations && count > 0; ++it) {
+    if (!(current > T(0))) return;
+    Matrix<T> jac{};
+    std::array<T, kMaxRows> r{};
+    for (int j = 0; j <= m; ++j) {
+      Complex<T> model(0);
+      for (int k = 0; k < count; ++k) {
+        const Complex<T> e = std::polar(T(1), T(j) * phase[k]);
+        model += weight[k] * e;
+        // ∂/∂φ_k (w_k e^{ijφ_k}) = i j w_k e^{ijφ_k};  ∂/∂w_k = e^{ijφ_k}.
+        jac[2 * j][k] = -T(j) * weight[k] * e.imag();
+        jac[2 * j + 1][k] = T(j) * weight[k] * e.real();
+        jac[2 * j][count + k] = e.real();
+        jac[2 * j + 1][count + k] = e.imag();
+      }
+      const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
+      r[2 * j] = target.real() - model.real();
+      r[2 * j + 1] = target.imag() - model.imag();
+    }
+    ColumnVector<T> step{};
+    std::array<bool, kMaxCols> dependent{};
+    least_squares(jac, r, rows, 2 * count, T(64) * eps, step, dependent);
+    std::array<T, kMaxOrder> new_phase = phase;
+    std::array<T, kMaxOrder> new_weight = weight;
+    for (int k = 0; k < count; ++k) {
+      new_phase[k] = wrap_phase(phase[k] + step[k]);
+      new_weight[k] = weight[k] + step[count + k];
+      if (!(new_weight[k] > T(0))) return;
+    }
+    const T candidate = residual_norm2(b, b0_sparse, new_phase, new_weight, count);
+    if (!(candidate < current)) return;
+    phase = new_phase;
+    weight = new_weight;
+    current = candidate;
+  }
 }
 
 }  // namespace
@@ -196,6 +265,7 @@ PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kern
   }
   if (merged_any) kept = solve_weights(b, b0_sparse, phase, weight, kept, min_weight, out.dropped);
 
+  refine(b, b0_sparse, phase, weight, kept, options.refine_iterations);
   sort_by_phase(phase, weight, kept);  // and measure how well Eq. 4 is met:
   T residual2 = 0;
   T norm2 = 0;

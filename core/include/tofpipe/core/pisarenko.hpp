@@ -30,6 +30,8 @@ struct PisarenkoOptions {
   /// A section excess above rounding but below degeneracy_tolerance means close returns were
   /// merged by the order choice; flag merged_returns when it exceeds this (× scale).
   T merge_evidence = sizeof(T) >= 8 ? T(1e-13) : T(1e-6);
+  /// Gauss–Newton polishing steps of (φ_k, w_k) against Eq. 4 after the root solve (0 = off).
+  int refine_iterations = 3;
 };
 
 template <class T>
