@@ -10,6 +10,7 @@
 #include "iceoryx_posh/mepoo/chunk_header.hpp"
 #include "iceoryx_posh/popo/untyped_publisher.hpp"
 #include "iox_service.hpp"
+#include "live_mempools.hpp"
 #include "tofpipe/transport/chunk_info.hpp"
 #include "tofpipe/transport/roudi_config.hpp"
 #include "tofpipe/transport/runtime.hpp"
@@ -53,13 +54,28 @@ Result<PublisherCore> PublisherCore::create(std::string_view topic, const TypeId
                      std::string{topic} + "' exceeds iceoryx's limit " +
                      std::to_string(iox::MAX_PUBLISHER_HISTORY)};
   }
+  // RouDi's live mempools (introspection) are the truth; the toml is the fallback when RouDi
+  // did not publish them within the probe's timeout.
   const RoudiConfig& config = active_roudi_config();
-  if (!config.payload_fits(type.size, type.alignment)) {
-    return Error{TransportError::payload_too_large,
-                 std::string{type.name} + " (" + std::to_string(type.size) +
-                     " bytes + chunk headers) does not fit the largest mempool (" +
-                     std::to_string(config.largest_chunk_size()) + " bytes) of " + config.path +
-                     "; topic '" + std::string{topic} + "'. Add a larger [[segment.mempool]]."};
+  const std::uint64_t live_largest = live_largest_chunk_size(std::chrono::milliseconds{1600});
+  RoudiConfig live;
+  live.path = "RouDi's MemPool introspection";
+  live.mempools.push_back({live_largest, 1});
+  const RoudiConfig& limit = live_largest > 0 ? live : config;
+  if (!limit.payload_fits(type.size, type.alignment)) {
+    std::string detail = std::string{type.name} + " (" + std::to_string(type.size) +
+                         " bytes + chunk headers) does not fit the largest mempool (" +
+                         std::to_string(limit.largest_chunk_size()) + " bytes) of " + limit.path +
+                         "; topic '" + std::string{topic} + "'. Add a larger [[segment.mempool]]";
+    if (live_largest > 0 && live_largest != config.largest_chunk_size()) {
+      detail += ". Note: " + config.path + " says the largest pool is " +
+                std::to_string(config.largest_chunk_size()) +
+                " bytes; was iox-roudi started with another config? Start it with `iox-roudi -c " +
+                config.path + "` or use `tofpipe launch`";
+    } else {
+      detail += " to " + config.path;
+    }
+    return Error{TransportError::payload_too_large, detail + "."};
   }
 
   iox::popo::PublisherOptions iox_options;

@@ -9,6 +9,7 @@
 
 #include "iceoryx_hoofs/log/logmanager.hpp"
 #include "iceoryx_posh/runtime/posh_runtime.hpp"
+#include "live_mempools.hpp"
 #include "tofpipe/transport/roudi.hpp"
 #include "tofpipe/transport/roudi_config.hpp"
 
@@ -72,6 +73,7 @@ Status init(const InitOptions& options) {
   iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn,
                                                            iox::log::LogLevelOutput::kHideLogLevel);
   iox::runtime::PoshRuntime::initRuntime(iox::RuntimeName_t(iox::cxx::TruncateToCapacity, name));
+  detail::start_live_mempool_probe();
   s.status = Status::success();
   return s.status;
 }

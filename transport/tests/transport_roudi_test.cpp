@@ -269,6 +269,42 @@ TEST(TransportRoudi, MessageLargerThanTheLargestMempoolIsAnErrorNotAnAbort) {
   });
 }
 
+TEST(TransportRoudi, RoudisLiveMempoolsWinOverATomlThatPromisesMore) {
+  // The transport is pointed at a toml claiming a 64 MiB pool, but RouDi runs with
+  // config/roudi.toml (25 MiB): the check must follow RouDi (its MemPool introspection), or the
+  // 30 MB loan would abort the process.
+  const std::string toml = testing::scratch_dir("lying_toml") + "/roudi.toml";
+  std::FILE* file = std::fopen(toml.c_str(), "w");
+  ASSERT_NE(file, nullptr);
+  std::fputs(
+      "[general]\nversion = 1\n[[segment]]\n[[segment.mempool]]\nsize = 67108864\ncount = 4\n",
+      file);
+  std::fclose(file);
+  std::fflush(stdout);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    Status status = init({.app_name = "transport_lying_toml_" + std::to_string(::getpid()),
+                          .roudi_config_path = toml});
+    if (!status) std::_Exit(3);
+    auto huge = Publisher<HugeMessage>::create("/test/huge/lying");
+    EXPECT_EQ(huge.code(), TransportError::payload_too_large);
+    if (!huge) {
+      EXPECT_NE(huge.error().detail.find("introspection"), std::string::npos)
+          << huge.error().detail;
+      EXPECT_NE(huge.error().detail.find("another config"), std::string::npos)
+          << huge.error().detail;
+    }
+    auto fits = Publisher<msgs::MomentFrame>::create("/test/huge/lying_ok");
+    EXPECT_TRUE(fits) << fits.error().message();
+    std::fflush(stdout);
+    std::exit(::testing::Test::HasFailure() ? 1 : 0);
+  }
+  int wait_status = 0;
+  ASSERT_EQ(::waitpid(pid, &wait_status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0) << wait_status;
+}
+
 TEST(TransportRoudi, TooManyOpenLoansFailWithoutAbort) {
   run_registered("TooManyOpenLoansFailWithoutAbort", [] {
     auto publisher = Publisher<msgs::NodeStatus>::create("/test/loans");
