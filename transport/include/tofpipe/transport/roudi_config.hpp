@@ -1,6 +1,7 @@
 // The mempools of a RouDi config file (the same toml the launcher passes to `iox-roudi -c`).
 // iceoryx aborts the process when a loan exceeds the largest mempool, so the transport checks
-// every publisher's chunk size against this before it loans.
+// every publisher's chunk size before it loans: against RouDi's live mempools (introspection)
+// when RouDi publishes them, else against this file.
 #pragma once
 
 #include <cstdint>

@@ -17,8 +17,9 @@ struct InitOptions {
   std::string app_name{};
   /// How long to wait for RouDi to answer on its socket before giving up.
   std::chrono::milliseconds roudi_wait{1500};
-  /// RouDi config whose mempools bound the loan size (see roudi_config.hpp). Empty: the
-  /// path from env TOFPIPE_ROUDI_CONFIG, else the repository's config/roudi.toml.
+  /// RouDi config whose mempools bound the loan size when RouDi's live MemPool introspection
+  /// (probed in the background from init() on) is not available. Empty: the path from env
+  /// TOFPIPE_ROUDI_CONFIG, else the repository's config/roudi.toml.
   std::string roudi_config_path{};
 };
 
