@@ -93,21 +93,22 @@ T wrap_phase(T phase) noexcept {
 /// (a small active-set NNLS). Returns the number of phases kept (compacted in place).
 template <class T>
 int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>& phase,
-                  std::array<T, kMaxOrder>& weight, int count, T min_weight,
+                  std::array<T, kMaxOrder>& weight, int count, T min_weight, int first,
                   int& dropped) noexcept {
   const int m = static_cast<int>(b.size()) - 1;
-  const int rows = 2 * (m + 1);
+  const int rows = 2 * (m + 1 - first);
   constexpr T eps = std::numeric_limits<T>::epsilon();
   for (int pass = 0; pass <= kMaxOrder && count > 0; ++pass) {
     Matrix<T> a{};
     std::array<T, kMaxRows> y{};
-    for (int j = 0; j <= m; ++j) {
+    for (int j = first; j <= m; ++j) {
+      const int row = 2 * (j - first);
       for (int k = 0; k < count; ++k) {
-        a[2 * j][k] = std::cos(T(j) * phase[k]);
-        a[2 * j + 1][k] = std::sin(T(j) * phase[k]);
+        a[row][k] = std::cos(T(j) * phase[k]);
+        a[row + 1][k] = std::sin(T(j) * phase[k]);
       }
-      y[2 * j] = j == 0 ? b0_sparse : b[j].real();
-      y[2 * j + 1] = j == 0 ? T(0) : b[j].imag();
+      y[row] = j == 0 ? b0_sparse : b[j].real();
+      y[row + 1] = j == 0 ? T(0) : b[j].imag();
     }
     std::array<bool, kMaxCols> dependent{};
     ColumnVector<T> solution{};
@@ -127,12 +128,12 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
   return count;
 }
 
-/// ‖b' − Σ_k w_k s(φ_k)‖² over j = 0..m (Eq. 4 with b0' = b0 − λ).
+/// ‖b' − Σ_k w_k s(φ_k)‖² over j = first..m (Eq. 4 with b0' = b0 − λ).
 template <class T>
 T residual_norm2(std::span<const Complex<T>> b, T b0_sparse, const std::array<T, kMaxOrder>& phase,
-                 const std::array<T, kMaxOrder>& weight, int count) noexcept {
+                 const std::array<T, kMaxOrder>& weight, int count, int first) noexcept {
   T r2 = 0;
-  for (std::size_t j = 0; j < b.size(); ++j) {
+  for (std::size_t j = static_cast<std::size_t>(first); j < b.size(); ++j) {
     Complex<T> model(0);
     for (int k = 0; k < count; ++k) model += weight[k] * std::polar(T(1), T(j) * phase[k]);
     const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
@@ -147,29 +148,30 @@ T residual_norm2(std::span<const Complex<T>> b, T b0_sparse, const std::array<T,
 /// residual and keeps every weight positive.
 template <class T>
 void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>& phase,
-            std::array<T, kMaxOrder>& weight, int count, int iterations) noexcept {
+            std::array<T, kMaxOrder>& weight, int count, int first, int iterations) noexcept {
   const int m = static_cast<int>(b.size()) - 1;
-  const int rows = 2 * (m + 1);
+  const int rows = 2 * (m + 1 - first);
   constexpr T eps = std::numeric_limits<T>::epsilon();
-  T current = residual_norm2(b, b0_sparse, phase, weight, count);
+  T current = residual_norm2(b, b0_sparse, phase, weight, count, first);
   for (int it = 0; it < iterations && count > 0; ++it) {
     if (!(current > T(0))) return;
     Matrix<T> jac{};
     std::array<T, kMaxRows> r{};
-    for (int j = 0; j <= m; ++j) {
+    for (int j = first; j <= m; ++j) {
+      const int row = 2 * (j - first);
       Complex<T> model(0);
       for (int k = 0; k < count; ++k) {
         const Complex<T> e = std::polar(T(1), T(j) * phase[k]);
         model += weight[k] * e;
         // ∂/∂φ_k (w_k e^{ijφ_k}) = i j w_k e^{ijφ_k};  ∂/∂w_k = e^{ijφ_k}.
-        jac[2 * j][k] = -T(j) * weight[k] * e.imag();
-        jac[2 * j + 1][k] = T(j) * weight[k] * e.real();
-        jac[2 * j][count + k] = e.real();
-        jac[2 * j + 1][count + k] = e.imag();
+        jac[row][k] = -T(j) * weight[k] * e.imag();
+        jac[row + 1][k] = T(j) * weight[k] * e.real();
+        jac[row][count + k] = e.real();
+        jac[row + 1][count + k] = e.imag();
       }
       const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
-      r[2 * j] = target.real() - model.real();
-      r[2 * j + 1] = target.imag() - model.imag();
+      r[row] = target.real() - model.real();
+      r[row + 1] = target.imag() - model.imag();
     }
     ColumnVector<T> step{};
     std::array<bool, kMaxCols> dependent{};
@@ -181,7 +183,7 @@ void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>
       new_weight[k] = weight[k] + step[count + k];
       if (!(new_weight[k] > T(0))) return;
     }
-    const T candidate = residual_norm2(b, b0_sparse, new_phase, new_weight, count);
+    const T candidate = residual_norm2(b, b0_sparse, new_phase, new_weight, count, first);
     if (!(candidate < current)) return;
     phase = new_phase;
     weight = new_weight;
@@ -233,7 +235,9 @@ PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kern
   }
   sort_by_phase(phase, weight, count);
   const T min_weight = options.min_relative_weight * b0_sparse;
-  int kept = solve_weights(b, b0_sparse, phase, weight, count, min_weight, out.dropped);
+  // free_uniform: the uniform part absorbs b0, so the j = 0 equation carries no information.
+  const int first = options.free_uniform ? 1 : 0;
+  int kept = solve_weights(b, b0_sparse, phase, weight, count, min_weight, first, out.dropped);
 
   // Merge returns closer than merge_distance (circular neighbours), then re-solve the weights.
   bool merged_any = false;
@@ -263,20 +267,22 @@ PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kern
     merged_any = true;
     sort_by_phase(phase, weight, kept);
   }
-  if (merged_any) kept = solve_weights(b, b0_sparse, phase, weight, kept, min_weight, out.dropped);
-
-  refine(b, b0_sparse, phase, weight, kept, options.refine_iterations);
-  sort_by_phase(phase, weight, kept);  // and measure how well Eq. 4 is met:
-  T residual2 = 0;
-  T norm2 = 0;
-  for (int j = 0; j < n; ++j) {
-    Complex<T> model(0);
-    for (int k = 0; k < kept; ++k) model += weight[k] * std::polar(T(1), T(j) * phase[k]);
-    const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
-    residual2 += std::norm(target - model);
-    norm2 += std::norm(target);
+  if (merged_any) {
+    kept = solve_weights(b, b0_sparse, phase, weight, kept, min_weight, first, out.dropped);
   }
-  out.residual = norm2 > T(0) ? std::sqrt(residual2 / norm2) : T(0);
+
+  refine(b, b0_sparse, phase, weight, kept, first, options.refine_iterations);
+  sort_by_phase(phase, weight, kept);  // and measure how well Eq. 4 is met:
+  T norm2 = 0;
+  for (int j = first; j < n; ++j) norm2 += j == 0 ? b0_sparse * b0_sparse : std::norm(b[j]);
+  out.residual_norm2 = residual_norm2(b, b0_sparse, phase, weight, kept, first);
+  out.residual = norm2 > T(0) ? std::sqrt(out.residual_norm2 / norm2) : T(0);
+  if (options.free_uniform) {
+    T total = 0;
+    for (int k = 0; k < kept; ++k) total += weight[k];
+    out.uniform_lambda = b[0].real() - total;
+    out.uniform_density = out.uniform_lambda / T(kTwoPi);
+  }
   out.count = kept;
   for (int k = 0; k < kept; ++k) {
     out.phase[k] = phase[k];

@@ -32,6 +32,9 @@ struct PisarenkoOptions {
   T merge_evidence = sizeof(T) >= 8 ? T(1e-13) : T(1e-6);
   /// Gauss–Newton polishing steps of (φ_k, w_k) against Eq. 4 after the root solve (0 = off).
   int refine_iterations = 3;
+  /// Fit Eq. 4 over j = 1..m only and report uniform = b0 − Σ w_k (the uniform part is a free
+  /// parameter instead of λ_min). Used by model selection, where λ_min is biased by noise.
+  bool free_uniform = false;
 };
 
 template <class T>
@@ -49,6 +52,7 @@ struct PisarenkoResult {
   int merged = 0;        ///< roots merged for being closer than merge_distance
   T max_radius_deviation = 0;  ///< max | |z_k| − 1 | of the roots (0 for exact data)
   T residual = 0;  ///< ‖b' − Σ w_k s(φ_k)‖ / ‖b'‖, b' = b − λ_min e₀ (Eq. 4 fit)
+  T residual_norm2 = 0;  ///< ‖b' − Σ w_k s(φ_k)‖² (absolute, units of b²)
   T section_excess = 0;  ///< MinEigen::section_excess[order] / scale
   T scale = 0;           ///< MinEigen::scale
   bool eigen_converged = false;

@@ -1,0 +1,161 @@
+// Model selection (MISSION.md "model no more than a scene needs"): single return / sparse /
+// diffuse decided from the Toeplitz spectrum and confirmed by the Eq. 4 fit residual, on
+// synthetic scenes with noise of known σ. Seed 000: Thm. 2 (sparse ⇔ singular), Sec. 5.1.
+#include "tofpipe/core/model_selection.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "toeplitz_reference.hpp"
+
+namespace tofpipe::core {
+namespace {
+
+using testing::cd;
+
+/// Moments of a wrapped Gaussian lobe of weight w, mean μ, width s [rad]: w e^{ijμ} e^{−j²s²/2}.
+std::vector<cd> lobe(int m, double w, double mu, double s, double uniform) {
+  std::vector<cd> b(m + 1);
+  for (int j = 0; j <= m; ++j) b[j] = w * std::exp(-0.5 * j * j * s * s) * std::polar(1.0, j * mu);
+  b[0] += uniform;
+  return b;
+}
+
+void add_noise(std::vector<cd>& b, double sigma, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, sigma / std::sqrt(2.0));
+  b[0] = cd(b[0].real() + g(rng), 0);
+  for (std::size_t j = 1; j < b.size(); ++j) b[j] += cd(g(rng), g(rng));
+}
+
+struct Tally {
+  int right = 0, total = 0;
+  double rate() const { return total ? double(right) / total : 0; }
+};
+
+template <class T>
+ModelDecision<T> decide(const std::vector<cd>& bd, double sigma) {
+  const std::vector<Complex<T>> b(bd.begin(), bd.end());
+  ModelSelectionOptions<T> options;
+  options.noise_sigma = T(sigma);
+  return select_model<T>(b, options);
+}
+
+template <class T>
+void run_scenes(double snr, Tally& single, Tally& sparse, Tally& diffuse, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, kTwoPi);
+  for (int m = 2; m <= kMaxOrder; ++m) {
+    const double sigma = 1.0 / snr;  // b0 ≈ 1
+    {                                // one return plus a little ambient light
+      const double p = u(rng);
+      auto b = testing::sparse_moments(m, std::vector<double>{p}, std::vector<double>{0.9}, 0.1);
+      add_noise(b, sigma, rng);
+      const auto d = decide<T>(b, sigma);
+      ++single.total;
+      single.right += d.model == SceneModel::single_return && d.returns == 1;
+    }
+    if (m >= 3) {  // two well separated returns (direct + mirror)
+      const double p = u(rng);
+      auto b = testing::sparse_moments(m, std::vector<double>{p, p + 2.0},
+                                       std::vector<double>{0.6, 0.35}, 0.05);
+      add_noise(b, sigma, rng);
+      const auto d = decide<T>(b, sigma);
+      ++sparse.total;
+      sparse.right += d.model == SceneModel::sparse && d.returns == 2;
+    }
+    {  // diffuse interreflection: a broad lobe over ambient light
+      auto b = lobe(m, 0.7, u(rng), 0.9, 0.3);
+      add_noise(b, sigma, rng);
+      const auto d = decide<T>(b, sigma);
+      ++diffuse.total;
+      diffuse.right += d.model == SceneModel::diffuse;
+    }
+  }
+}
+
+template <class T>
+void expect_rates(double snr, std::uint32_t seed, const char* what) {
+  std::mt19937 rng(seed);
+  Tally single, sparse, diffuse;
+  for (int trial = 0; trial < 40; ++trial) run_scenes<T>(snr, single, sparse, diffuse, rng);
+  std::printf("%s SNR %.0f: single %.3f, sparse %.3f, diffuse %.3f\n", what, snr, single.rate(),
+              sparse.rate(), diffuse.rate());
+  EXPECT_GE(single.rate(), 0.9) << what << " SNR " << snr;
+  EXPECT_GE(sparse.rate(), 0.9) << what << " SNR " << snr;
+  EXPECT_GE(diffuse.rate(), 0.9) << what << " SNR " << snr;
+}
+
+TEST(ModelSelection, FloatHotPathSeparatesSingleSparseDiffuse) {
+  expect_rates<float>(70, 31, "float");
+  expect_rates<float>(300, 32, "float");
+}
+
+TEST(ModelSelection, DoubleReference) {
+  expect_rates<double>(300, 33, "double");
+}
+
+TEST(ModelSelection, NoiseFreeExactCases) {
+  for (int m = 1; m <= kMaxOrder; ++m) {
+    const auto single =
+        testing::sparse_moments(m, std::vector<double>{1.0}, std::vector<double>{1.0});
+    EXPECT_EQ(decide<double>(single, 0).model, SceneModel::single_return) << m;
+    const auto flat = lobe(m, 0.0, 0.0, 1.0, 1.0);
+    const auto d = decide<double>(flat, 0);
+    EXPECT_EQ(d.model, SceneModel::diffuse);
+    EXPECT_EQ(d.returns, 0);
+    if (m >= 3) {
+      const auto three = testing::sparse_moments(m, std::vector<double>{0.5, 2.0, 4.0},
+                                                 std::vector<double>{1.0, 0.5, 0.25}, 0.2);
+      const auto d3 = decide<double>(three, 0);
+      if (m == 3) {
+        // m returns + uniform light: any PD B is that (Thm. 2 on B − λ_min I); nothing singles
+        // out sparsity, so the cheapest *honest* model is the diffuse one.
+        EXPECT_EQ(d3.model, SceneModel::diffuse);
+      } else {
+        EXPECT_EQ(d3.model, SceneModel::sparse) << m;
+        EXPECT_EQ(d3.returns, 3) << m;
+        EXPECT_NEAR(d3.uniform, 0.2, 1e-9);
+        EXPECT_EQ(d3.candidate_order, 3);
+      }
+      // Without uniform light the same m returns sit on the PSD boundary: sparse.
+      const auto boundary = testing::sparse_moments(3, std::vector<double>{0.5, 2.0, 4.0},
+                                                    std::vector<double>{1.0, 0.5, 0.25}, 0.0);
+      EXPECT_EQ(decide<double>(boundary, 0).model, SceneModel::sparse);
+    }
+  }
+}
+
+TEST(ModelSelection, EvidenceAndFlags) {
+  std::mt19937 rng(34);
+  // No signal: b0 below 3σ.
+  std::vector<cd> dark{cd(0.01), cd(0.004, 0.001), cd(-0.002, 0.0)};
+  const auto d = decide<float>(dark, 0.01);
+  EXPECT_EQ(d.model, SceneModel::no_signal);
+  EXPECT_EQ(d.status, PixelStatus::no_signal);
+  const std::vector<cd> zero(5, cd(0));
+  EXPECT_EQ(decide<float>(zero, 0).model, SceneModel::no_signal);
+  // Far outside the moment cone (|b1| > b0): flagged invalid with its evidence.
+  const std::vector<cd> bad{cd(1.0), cd(1.5, 0.0), cd(0.2, 0.1)};
+  const auto di = decide<double>(bad, 0.01);
+  EXPECT_EQ(di.status, PixelStatus::invalid_measurement);
+  EXPECT_LT(di.lambda_min, -di.noise_floor);
+  // Evidence is populated and consistent.
+  auto b = testing::sparse_moments(6, std::vector<double>{2.0}, std::vector<double>{1.0}, 0.0);
+  add_noise(b, 1.0 / 100, rng);
+  const auto ds = decide<float>(b, 1.0 / 100);
+  EXPECT_EQ(ds.model, SceneModel::single_return);
+  EXPECT_NEAR(ds.noise_floor, 3.0 / 100 * std::sqrt(13.0), 1e-6);
+  EXPECT_LE(ds.section_excess[1], ds.noise_floor);
+  EXPECT_LE(ds.fit_residual2, ds.fit_threshold2);
+  EXPECT_EQ(ds.tested_order, 1);
+  const std::vector<cd> nan{cd(1), cd(std::nan(""), 0)};
+  EXPECT_EQ(decide<double>(nan, 0.01).status, PixelStatus::invalid_measurement);
+  const std::vector<cd> too_short{cd(1)};
+  EXPECT_EQ(decide<double>(too_short, 0.01).status, PixelStatus::bad_parameter);
+}
+
+}  // namespace
+}  // namespace tofpipe::core
