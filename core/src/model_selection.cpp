@@ -11,9 +11,13 @@
 
 namespace tofpipe::core {
 
+namespace {
+
+/// The decision on moments normalised to scale = |b0| + 2Σ|b_j| = 1 (σ normalised alike), so
+/// that squares of float moments of any magnitude stay finite.
 template <class T>
-ModelDecision<T> select_model(std::span<const Complex<T>> b,
-                              const ModelSelectionOptions<T>& options) noexcept {
+ModelDecision<T> decide_normalised(std::span<const Complex<T>> b,
+                                   const ModelSelectionOptions<T>& options) noexcept {
   ModelDecision<T> d;
   const int n = static_cast<int>(b.size());
   if (n < 2 || n > kMaxSize) {
@@ -92,6 +96,33 @@ ModelDecision<T> select_model(std::span<const Complex<T>> b,
     return d;
   }
   d.model = SceneModel::diffuse;
+  return d;
+}
+
+}  // namespace
+
+template <class T>
+ModelDecision<T> select_model(std::span<const Complex<T>> b,
+                              const ModelSelectionOptions<T>& options) noexcept {
+  const std::size_t n = b.size();
+  if (n < 2 || n > static_cast<std::size_t>(kMaxSize)) return decide_normalised<T>(b, options);
+  T scale = 0;
+  for (std::size_t j = 0; j < n; ++j) scale += (j == 0 ? T(1) : T(2)) * std::abs(b[j]);
+  if (!(scale > T(0)) || !std::isfinite(scale)) return decide_normalised<T>(b, options);
+  std::array<Complex<T>, kMaxSize> normalised{};
+  for (std::size_t j = 0; j < n; ++j) normalised[j] = b[j] / scale;
+  ModelSelectionOptions<T> scaled = options;
+  scaled.noise_sigma = options.noise_sigma / scale;
+  ModelDecision<T> d =
+      decide_normalised<T>(std::span<const Complex<T>>(normalised.data(), n), scaled);
+  constexpr T kMax = std::numeric_limits<T>::max();
+  d.b0 = b[0].real();
+  d.lambda_min *= scale;
+  d.noise_floor *= scale;
+  d.uniform *= scale;
+  for (auto& rho : d.section_excess) rho *= scale;
+  d.fit_residual2 = std::min(d.fit_residual2 * scale * scale, kMax);
+  d.fit_threshold2 = std::min(d.fit_threshold2 * scale * scale, kMax);
   return d;
 }
 

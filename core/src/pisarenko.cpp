@@ -193,9 +193,31 @@ void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>
 
 }  // namespace
 
+namespace {
+
+/// Moments scaled to unit `scale` (|b0| + 2Σ|b_j|): squares of float moments of any magnitude
+/// stay finite, and all tolerances become absolute. Returns the scale (0: all zero or bad).
 template <class T>
-PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kernel_shift, int order,
-                                 const PisarenkoOptions<T>& options) noexcept {
+T normalise(std::span<const Complex<T>> b, std::array<Complex<T>, kMaxSize>& out) noexcept {
+  T scale = 0;
+  for (std::size_t j = 0; j < b.size(); ++j) scale += (j == 0 ? T(1) : T(2)) * std::abs(b[j]);
+  if (!(scale > T(0)) || !std::isfinite(scale)) return T(0);
+  for (std::size_t j = 0; j < b.size(); ++j) out[j] = b[j] / scale;
+  return scale;
+}
+
+/// Undo normalise() on a result: weights and uniform part scale with b, squares with b².
+template <class T>
+void rescale(PisarenkoResult<T>& r, T scale) noexcept {
+  for (int k = 0; k < r.count; ++k) r.weight[k] *= scale;
+  r.uniform_lambda *= scale;
+  r.uniform_density *= scale;
+  r.residual_norm2 = std::min(r.residual_norm2 * scale * scale, std::numeric_limits<T>::max());
+}
+
+template <class T>
+PisarenkoResult<T> fit_normalised(std::span<const Complex<T>> b, T lambda, T kernel_shift,
+                                  int order, const PisarenkoOptions<T>& options) noexcept {
   PisarenkoResult<T> out;
   const int n = static_cast<int>(b.size());
   if (n < 2 || n > kMaxSize || order < 0 || order > n - 1) {
@@ -298,6 +320,22 @@ PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kern
   return out;
 }
 
+}  // namespace
+
+template <class T>
+PisarenkoResult<T> pisarenko_fit(std::span<const Complex<T>> b, T lambda, T kernel_shift, int order,
+                                 const PisarenkoOptions<T>& options) noexcept {
+  std::array<Complex<T>, kMaxSize> normalised{};
+  const std::size_t n = std::min(b.size(), static_cast<std::size_t>(kMaxSize));
+  const T scale = b.size() <= static_cast<std::size_t>(kMaxSize) ? normalise(b, normalised) : T(0);
+  if (!(scale > T(0))) return fit_normalised<T>(b, lambda, kernel_shift, order, options);
+  auto out = fit_normalised<T>(std::span<const Complex<T>>(normalised.data(), n), lambda / scale,
+                               kernel_shift / scale, order, options);
+  rescale(out, scale);
+  out.scale = scale;
+  return out;
+}
+
 template <class T>
 PisarenkoResult<T> pisarenko(std::span<const Complex<T>> b,
                              const PisarenkoOptions<T>& options) noexcept {
@@ -317,10 +355,14 @@ PisarenkoResult<T> pisarenko(std::span<const Complex<T>> b,
     out.status = PixelStatus::no_signal;
     return out;
   }
-  const MinEigen<T> eig = min_eigen<T>(b, options.degeneracy_tolerance);
-  out = pisarenko_fit<T>(b, eig.lambda, eig.lower, eig.order, options);
+  std::array<Complex<T>, kMaxSize> normalised{};
+  const T scale = normalise(b, normalised);  // > 0: b0 > 0 here
+  const std::span<const Complex<T>> bn(normalised.data(), b.size());
+  const MinEigen<T> eig = min_eigen<T>(bn, options.degeneracy_tolerance);
+  out = fit_normalised<T>(bn, eig.lambda, eig.lower, eig.order, options);
+  rescale(out, scale);
   out.eigen_converged = eig.converged;
-  out.scale = eig.scale;
+  out.scale = scale;
   out.section_excess = eig.scale > T(0) ? eig.section_excess[eig.order] / eig.scale : T(0);
   // Priority: the physics (Prop. 1) first, then numerics, then merging.
   if (eig.lambda < -options.validity_tolerance * eig.scale) {

@@ -157,5 +157,19 @@ TEST(ModelSelection, EvidenceAndFlags) {
   EXPECT_EQ(decide<double>(too_short, 0.01).status, PixelStatus::bad_parameter);
 }
 
+TEST(ModelSelection, ScaleInvariantFloat) {
+  const auto base = testing::sparse_moments(6, std::vector<double>{1.0, 3.5},
+                                            std::vector<double>{0.6, 0.4}, 0.05);
+  for (double factor : {1e-25, 1.0, 1e25}) {
+    std::vector<cd> b = base;
+    for (auto& x : b) x *= factor;
+    const auto d = decide<float>(b, 1e-3 * factor);
+    EXPECT_EQ(d.model, SceneModel::sparse) << factor;
+    EXPECT_EQ(d.returns, 2) << factor;
+    EXPECT_TRUE(std::isfinite(d.fit_residual2) && std::isfinite(d.fit_threshold2));
+    EXPECT_NEAR(d.uniform / factor, 0.05, 1e-3) << factor;
+  }
+}
+
 }  // namespace
 }  // namespace tofpipe::core

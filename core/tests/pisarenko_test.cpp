@@ -216,5 +216,27 @@ TEST(Pisarenko, NoiseStaysBoundedAndIsFlagged) {
   }
 }
 
+// Moments of any magnitude (float overflows |b|² beyond ~1e19): same phases, scaled weights.
+TEST(Pisarenko, ScaleInvariantWithoutOverflow) {
+  const std::vector<double> p{0.7, 3.0}, w{0.8, 0.3};
+  const auto bd = testing::sparse_moments(5, p, w, 0.1);
+  const std::vector<std::complex<float>> unit(bd.begin(), bd.end());
+  const auto reference = pisarenko<float>(unit);
+  ASSERT_EQ(reference.count, 2);
+  for (float factor : {1e-30f, 1e-12f, 1e12f, 1e30f}) {
+    std::vector<std::complex<float>> b = unit;
+    for (auto& x : b) x *= factor;
+    const auto r = pisarenko<float>(b);
+    ASSERT_EQ(r.count, 2) << factor;
+    EXPECT_EQ(r.status, PixelStatus::ok) << factor;
+    EXPECT_TRUE(std::isfinite(r.residual) && std::isfinite(r.residual_norm2));
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_NEAR(r.phase[k], reference.phase[k], 1e-5f) << factor;
+      EXPECT_NEAR(r.weight[k] / factor, reference.weight[k], 1e-5f) << factor;
+    }
+    EXPECT_NEAR(r.uniform_lambda / factor, 0.1f, 1e-5f) << factor;
+  }
+}
+
 }  // namespace
 }  // namespace tofpipe::core
