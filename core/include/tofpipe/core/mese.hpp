@@ -1,0 +1,122 @@
+// Maximum entropy spectral estimate (MESE, seed 000, Theorem 1, Eq. 2).
+//
+//   h(φ) = (1/2π) · q₀ / |e₀ᵀ B⁻¹ s(φ)|²,   q = B⁻¹ e₀,  s_j(φ) = e^{+ijφ}
+//
+// B is Hermitian, so e₀ᵀB⁻¹s(φ) = Σ_k conj(q_k) e^{+ikφ} and the denominator is
+//
+//   D(φ) = |Σ_k q_k e^{−ikφ}|² = r₀ + 2·Re Σ_{l=1}^{m} r_l e^{−ilφ},   r_l = Σ_k q_{k+l} conj(q_k)
+//        = cos_coeff[0] + Σ_{l=1}^{m} (cos_coeff[l] cos lφ + sin_coeff[l] sin lφ)
+//
+// (cos_coeff[l] = 2 Re r_l, sin_coeff[l] = 2 Im r_l). mese_test checks that the moments of h
+// reproduce b (Theorem 1), which pins the sign of the exponent.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/status.hpp"
+
+namespace tofpipe::core {
+
+/// Everything a MESE evaluation needs, computed once per pixel by mese_prepare (O(m²)).
+template <class T>
+struct MeseModel {
+  int m = 0;  ///< order of the trig polynomial D (≤ kMaxOrder)
+  PixelStatus status = PixelStatus::bad_parameter;
+  T scale = 0;                           ///< q₀ / (2π)  [density units · D units]
+  T total_mass = 0;                      ///< b₀ (what H(2π) must reproduce)
+  std::array<Complex<T>, kMaxSize> q{};  ///< q = B⁻¹ e₀ (Levinson), q[0] = 1 / E_m > 0
+  std::array<T, kMaxSize> cos_coeff{};   ///< D = cos_coeff[0] + Σ cos_coeff[l] cos lφ + ...
+  std::array<T, kMaxSize> sin_coeff{};   ///< ... + Σ sin_coeff[l] sin lφ   (sin_coeff[0] = 0)
+};
+
+/// Prepare the MESE of moments b[0..m] (1 ≤ m ≤ kMaxOrder). Status:
+///   ok                   B positive definite (Prop. 1), model is Eq. 2;
+///   invalid_measurement  B not positive definite (bias it first, toeplitz.hpp); the model is the
+///                        bounded fallback "uniform density b₀/(2π)" (0 if b₀ ≤ 0);
+///   no_signal            b₀ ≤ 0 or not finite; model is the zero density;
+///   bad_parameter        b.size() − 1 outside 1..kMaxOrder; model is the zero density.
+template <class T>
+MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept;
+
+/// Reference evaluation of D(φ) = |Σ_k q_k e^{−ikφ}|² (complex Horner: accurate near the
+/// near-zeros of D that make sharp peaks, unlike the cos/sin series).
+template <class T>
+T mese_denominator(const MeseModel<T>& model, T phase_rad) noexcept;
+
+/// h(φ) of Eq. 2 [1/rad], straightforward scalar evaluation (reference path).
+template <class T>
+T mese_density(const MeseModel<T>& model, T phase_rad) noexcept;
+
+/// Dense evaluation of h on the N equispaced phases φ_n = 2π n / N, n = 0..N−1 (one transient
+/// frame). The cos/sin tables are shared by all pixels, so they are built once here (allocates);
+/// evaluation is allocation-free. Uses D(2π − φ) = C(φ) − S(φ) when D(φ) = C(φ) + S(φ), so one
+/// pass over half the phases yields both halves.
+template <class T>
+class MeseFrameEvaluator {
+ public:
+  /// Throws std::invalid_argument if sample_count < 2.
+  explicit MeseFrameEvaluator(int sample_count);
+
+  int sample_count() const noexcept { return sample_count_; }
+  /// φ_n [rad].
+  T phase(int n) const noexcept;
+
+  /// density.size() must equal sample_count(); returns false (writing nothing) otherwise.
+  bool evaluate(const MeseModel<T>& model, std::span<T> density) const noexcept;
+
+  /// Many pixels: densities is pixel-major, models.size() · sample_count() values.
+  bool evaluate_batch(std::span<const MeseModel<T>> models, std::span<T> densities) const noexcept;
+
+ private:
+  int sample_count_ = 0;
+  int half_ = 0;        ///< phases n = 0..half_ are computed directly, the rest by symmetry
+  int stride_ = 0;      ///< row length of the tables (half_ + 1 rounded up)
+  std::vector<T> cos_;  ///< cos(k φ_n), row k−1, k = 1..kMaxOrder
+  std::vector<T> sin_;  ///< sin(k φ_n)
+};
+
+/// Cumulative density H(φ) = ∫₀^φ h (analytic, double precision).
+///
+/// 1/D(φ) with z = e^{iφ} is z^m / (q₀² Π(z − w_k) Π(1 − conj(w_k) z)), where w_k are the roots
+/// of Σ_k q_k z^{m−k} (all strictly inside the unit disk when B is positive definite). Partial
+/// fractions give the poles w_k with residues R_k and 1/conj(w_k) with residues −conj(R_k), so
+///
+///   H(φ) = q₀/(2π) · Σ_k [ Re(R_k) φ + 2 Im(R_k (log(1 − w_k e^{−iφ}) − log(1 − w_k))) ]
+///
+/// where both logarithms stay on the principal branch (their arguments have positive real part),
+/// which takes care of the winding. H(2π) = q₀ Σ Re R_k = b₀ (residue theorem).
+struct MeseCumulative {
+  int order = 0;  ///< number of poles used (trailing q_k that vanish lower it)
+  PixelStatus status = PixelStatus::bad_parameter;
+  double scale = 0;   ///< q₀ / (2π)
+  double linear = 0;  ///< Σ Re R_k  (so H(φ) = scale·(linear φ + 2 Σ Im(...)))
+  std::array<Complex<double>, kMaxOrder> pole{};         ///< w_k
+  std::array<Complex<double>, kMaxOrder> residue{};      ///< R_k
+  std::array<Complex<double>, kMaxOrder> log_at_zero{};  ///< log(1 − w_k)
+  double uniform_density = 0;  ///< fallback density when status is not ok / biased
+};
+
+/// Poles and residues from the moments b[0..m] (double input). Why not from a MeseModel: the mass
+/// of the density of a given q is ill-conditioned in q (relative error ≈ ε·b₀/λ_min), so
+/// rounding q to double already costs 1e-8 of the mass when λ_min/b₀ ~ 1e-8. Here q comes from an
+/// extended-precision (long double) Levinson recursion and the roots are polished in long double,
+/// which keeps H(2π) = b₀ to ≈ 1e-11 at λ_min/b₀ ~ 1e-8. Status as mese_prepare; in addition
+/// numerical_failure if the roots did not converge or a pole is not inside the unit disk. Every
+/// non-ok status falls back to the uniform density b₀/(2π) (bounded, monotone H).
+MeseCumulative mese_cumulative_prepare(std::span<const Complex<double>> b) noexcept;
+
+/// H(φ) [mass] for φ ∈ [0, 2π] (other φ are reduced modulo 2π and whole turns add b₀).
+double mese_cumulative(const MeseCumulative& cumulative, double phase_rad) noexcept;
+
+/// Total mass H(2π) = b₀ (Theorem 1), from the residues.
+double mese_total_mass(const MeseCumulative& cumulative) noexcept;
+
+/// Cumulative transient frame: mass[n] = H(φ_{n+1}) − H(φ_n), φ_n = 2π n / N (the light that
+/// arrives in bin n), so Σ mass = b₀. mass.size() = N ≥ 1; returns false otherwise.
+bool mese_cumulative_frame(const MeseCumulative& cumulative, std::span<double> mass) noexcept;
+
+}  // namespace tofpipe::core

@@ -1,0 +1,388 @@
+// MESE density, dense frame evaluation and analytic cumulative density (seed 000, Theorem 1).
+#include "tofpipe/core/mese.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "tofpipe/core/polynomial.hpp"
+#include "tofpipe/core/toeplitz.hpp"
+
+namespace tofpipe::core {
+namespace {
+
+template <class T>
+bool all_finite(std::span<const Complex<T>> v) noexcept {
+  for (const auto& x : v)
+    if (!std::isfinite(x.real()) || !std::isfinite(x.imag())) return false;
+  return true;
+}
+
+/// Model whose density is the constant `density` [1/rad] (m = 0: D = q₀², scale = q₀/2π).
+template <class T>
+MeseModel<T> constant_model(T density, PixelStatus status) noexcept {
+  MeseModel<T> model;
+  model.m = 0;
+  model.status = status;
+  model.q[0] = Complex<T>(1);
+  model.cos_coeff[0] = 1;
+  model.scale = density;  // h = scale / D = density
+  model.total_mass = density * T(kTwoPi);
+  return model;
+}
+
+}  // namespace
+
+template <class T>
+MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept {
+  const int m = static_cast<int>(b.size()) - 1;
+  if (m < 1 || m > kMaxOrder) return constant_model<T>(0, PixelStatus::bad_parameter);
+  const T b0 = b[0].real();
+  if (!all_finite(b) || !(b0 > 0)) return constant_model<T>(0, PixelStatus::no_signal);
+  const Levinson<T> lev = levinson<T>(b);
+  if (!lev.positive_definite || !all_finite(std::span<const Complex<T>>(lev.q.data(), m + 1)) ||
+      !(lev.q[0].real() > 0)) {
+    // Bounded fallback: the uniform density with the measured total mass.
+    return constant_model<T>(b0 / T(kTwoPi), PixelStatus::invalid_measurement);
+  }
+  MeseModel<T> model;
+  model.m = m;
+  model.status = PixelStatus::ok;
+  for (int k = 0; k <= m; ++k) model.q[k] = lev.q[k];
+  model.q[0] = Complex<T>(lev.q[0].real(), 0);  // q₀ = 1/E_m is real
+  model.scale = model.q[0].real() / T(kTwoPi);
+  model.total_mass = b0;
+  // Autocorrelation r_l = Σ_k q_{k+l} conj(q_k); D = r₀ + 2 Re Σ r_l e^{−ilφ}.
+  for (int l = 0; l <= m; ++l) {
+    Complex<T> r(0);
+    for (int k = 0; k + l <= m; ++k) r += model.q[k + l] * std::conj(model.q[k]);
+    model.cos_coeff[l] = l == 0 ? r.real() : T(2) * r.real();
+    model.sin_coeff[l] = l == 0 ? T(0) : T(2) * r.imag();
+  }
+  return model;
+}
+
+template <class T>
+T mese_denominator(const MeseModel<T>& model, T phase_rad) noexcept {
+  // P(w) = Σ q_k w^k at w = e^{−iφ}, by Horner from the top coefficient.
+  const Complex<T> w(std::cos(phase_rad), -std::sin(phase_rad));
+  Complex<T> p = model.q[model.m];
+  for (int k = model.m - 1; k >= 0; --k) p = p * w + model.q[k];
+  return std::norm(p);
+}
+
+template <class T>
+T mese_density(const MeseModel<T>& model, T phase_rad) noexcept {
+  const T d = mese_denominator(model, phase_rad);
+  // D > 0 for positive-definite B; the floor keeps a rounding-level D from producing inf.
+  const T floor =
+      model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
+  return model.scale / std::max(d, floor);
+}
+
+// ---- Dense frame evaluation --------------------------------------------------------------------
+
+template <class T>
+MeseFrameEvaluator<T>::MeseFrameEvaluator(int sample_count) {
+  if (sample_count < 2)
+    throw std::invalid_argument("MeseFrameEvaluator: sample_count must be >= 2, got " +
+                                std::to_string(sample_count));
+  sample_count_ = sample_count;
+  half_ = sample_count / 2;
+  stride_ = (half_ + 1 + 15) / 16 * 16;
+  cos_.assign(static_cast<std::size_t>(stride_) * kMaxOrder, T(0));
+  sin_.assign(static_cast<std::size_t>(stride_) * kMaxOrder, T(0));
+  for (int k = 1; k <= kMaxOrder; ++k) {
+    for (int n = 0; n <= half_; ++n) {
+      // Reduce k·n modulo N in integers so the table is exact to rounding for every k.
+      const long long kn = static_cast<long long>(k) * n % sample_count;
+      const double angle = kTwoPi * static_cast<double>(kn) / sample_count;
+      cos_[static_cast<std::size_t>(k - 1) * stride_ + n] = static_cast<T>(std::cos(angle));
+      sin_[static_cast<std::size_t>(k - 1) * stride_ + n] = static_cast<T>(std::sin(angle));
+    }
+  }
+}
+
+template <class T>
+T MeseFrameEvaluator<T>::phase(int n) const noexcept {
+  return static_cast<T>(kTwoPi * n / sample_count_);
+}
+
+namespace {
+
+/// The kernel for a compile-time order M, so the k loop unrolls and the n loop vectorizes.
+/// C(φ_n) = c₀ + Σ c_k cos kφ_n, S(φ_n) = Σ s_k sin kφ_n; D(φ_n) = C + S, D(2π − φ_n) = C − S.
+template <int M, class T>
+void frame_kernel(const MeseModel<T>& model, const T* __restrict cos_table,
+                  const T* __restrict sin_table, int stride, int sample_count, int half,
+                  T* __restrict out) noexcept {
+  std::array<T, M + 1> cc{};
+  std::array<T, M + 1> sc{};
+  for (int k = 0; k <= M; ++k) {
+    cc[k] = model.cos_coeff[k];
+    sc[k] = model.sin_coeff[k];
+  }
+  const T scale = model.scale;
+  const T floor = cc[0] * T(16) * std::numeric_limits<T>::epsilon();
+  const int pairs = (sample_count - 1) / 2;  // n = 1..pairs pair with N − n
+  // Chunked so the mirrored half is written forward from a small stack buffer.
+  constexpr int kChunk = 128;
+  for (int start = 1; start <= pairs; start += kChunk) {
+    const int count = std::min(kChunk, pairs - start + 1);
+    alignas(64) std::array<T, kChunk> mirrored;
+    for (int i = 0; i < count; ++i) {
+      const int n = start + i;
+      T c = cc[0];
+      T s = 0;
+      for (int k = 1; k <= M; ++k) {
+        c += cc[k] * cos_table[(k - 1) * stride + n];
+        s += sc[k] * sin_table[(k - 1) * stride + n];
+      }
+      out[n] = scale / std::max(c + s, floor);
+      mirrored[i] = scale / std::max(c - s, floor);
+    }
+    // φ_{N−n} for n = start..start+count−1 lands at indices N−start down to N−start−count+1.
+    T* dst = out + (sample_count - start - count + 1);
+    for (int i = 0; i < count; ++i) dst[i] = mirrored[count - 1 - i];
+  }
+  // n = 0 and (N even) n = N/2 have no partner.
+  auto direct = [&](int n) {
+    T c = cc[0];
+    T s = 0;
+    for (int k = 1; k <= M; ++k) {
+      c += cc[k] * cos_table[(k - 1) * stride + n];
+      s += sc[k] * sin_table[(k - 1) * stride + n];
+    }
+    out[n] = scale / std::max(c + s, floor);
+  };
+  direct(0);
+  if (sample_count % 2 == 0) direct(half);
+}
+
+template <class T>
+void frame_dispatch(const MeseModel<T>& model, const T* cos_table, const T* sin_table, int stride,
+                    int sample_count, int half, T* out) noexcept {
+  switch (model.m) {
+#define TOFPIPE_MESE_CASE(M)                                                          \
+  case M:                                                                             \
+    frame_kernel<M, T>(model, cos_table, sin_table, stride, sample_count, half, out); \
+    break;
+    TOFPIPE_MESE_CASE(0)
+    TOFPIPE_MESE_CASE(1)
+    TOFPIPE_MESE_CASE(2)
+    TOFPIPE_MESE_CASE(3)
+    TOFPIPE_MESE_CASE(4)
+    TOFPIPE_MESE_CASE(5)
+    TOFPIPE_MESE_CASE(6)
+    TOFPIPE_MESE_CASE(7)
+    TOFPIPE_MESE_CASE(8)
+#undef TOFPIPE_MESE_CASE
+    default:
+      for (int n = 0; n < sample_count; ++n) out[n] = 0;
+  }
+}
+
+}  // namespace
+
+template <class T>
+bool MeseFrameEvaluator<T>::evaluate(const MeseModel<T>& model,
+                                     std::span<T> density) const noexcept {
+  if (static_cast<int>(density.size()) != sample_count_ || model.m < 0 || model.m > kMaxOrder)
+    return false;
+  frame_dispatch(model, cos_.data(), sin_.data(), stride_, sample_count_, half_, density.data());
+  return true;
+}
+
+template <class T>
+bool MeseFrameEvaluator<T>::evaluate_batch(std::span<const MeseModel<T>> models,
+                                           std::span<T> densities) const noexcept {
+  if (densities.size() != models.size() * static_cast<std::size_t>(sample_count_)) return false;
+  for (const auto& model : models)
+    if (model.m < 0 || model.m > kMaxOrder) return false;
+  T* out = densities.data();
+  for (const auto& model : models) {
+    frame_dispatch(model, cos_.data(), sin_.data(), stride_, sample_count_, half_, out);
+    out += sample_count_;
+  }
+  return true;
+}
+
+// ---- Analytic cumulative density
+// -----------------------------------------------------------------
+
+namespace {
+using Cd = Complex<double>;
+
+MeseCumulative uniform_cumulative(double density, PixelStatus status) noexcept {
+  MeseCumulative c;
+  c.order = 0;
+  c.status = status;
+  c.scale = 1;
+  c.linear = density;
+  c.uniform_density = density;
+  return c;
+}
+
+/// log(1 − u) for |u| < 1 (principal branch; 1 − u has positive real part).
+Cd log_one_minus(Cd u) noexcept {
+  return std::log(Cd(1.0 - u.real(), -u.imag()));
+}
+
+using Cl = Complex<long double>;
+
+/// Levinson–Durbin in long double: q = B⁻¹ e₀ for B = (b_{j−k}). Only the cumulative's residues
+/// need this precision (see mese.hpp); the hot paths use toeplitz.hpp's levinson. Returns false if
+/// B is not positive definite (some |κ_k| ≥ 1).
+bool levinson_extended(std::span<const Complex<double>> b, std::array<Cl, kMaxSize>& q) noexcept {
+  const int m = static_cast<int>(b.size()) - 1;
+  std::array<Cl, kMaxSize> a{};
+  std::array<Cl, kMaxSize> next{};
+  a[0] = 1;
+  long double error = b[0].real();
+  if (!(error > 0)) return false;
+  for (int k = 1; k <= m; ++k) {
+    // γ = row k of B_{k+1} times [a; 0]; κ = −γ/E zeroes it (B J conj(a) = E e_last).
+    Cl gamma = 0;
+    for (int i = 0; i < k; ++i) gamma += Cl(b[k - i]) * a[i];
+    const Cl kappa = -gamma / error;
+    const long double shrink = 1.0L - std::norm(kappa);
+    if (!(shrink > 0)) return false;
+    for (int i = 0; i <= k; ++i) next[i] = (i < k ? a[i] : Cl(0)) + kappa * std::conj(a[k - i]);
+    a = next;
+    error *= shrink;
+  }
+  for (int k = 0; k <= m; ++k) q[k] = a[k] / error;
+  return true;
+}
+
+}  // namespace
+
+MeseCumulative mese_cumulative_prepare(std::span<const Complex<double>> b) noexcept {
+  const int m = static_cast<int>(b.size()) - 1;
+  if (m < 1 || m > kMaxOrder) return uniform_cumulative(0, PixelStatus::bad_parameter);
+  const double b0 = b[0].real();
+  if (!all_finite(b) || !(b0 > 0)) return uniform_cumulative(0, PixelStatus::no_signal);
+  const double uniform = b0 / kTwoPi;
+  std::array<Cl, kMaxSize> q{};
+  if (!levinson_extended(b, q))
+    return uniform_cumulative(uniform, PixelStatus::invalid_measurement);
+  const long double q0 = q[0].real();
+  // Trailing q_k that vanish (to rounding) lower the degree: their roots sit at 0 and cancel
+  // against the numerator z^{m−1}.
+  long double qsum = 0;
+  for (int k = 0; k <= m; ++k) qsum += std::abs(q[k]);
+  int d = m;
+  while (d > 0 && std::abs(q[d]) <= 1e-16L * qsum) --d;
+  MeseCumulative c;
+  c.status = PixelStatus::ok;
+  c.uniform_density = uniform;
+  c.scale = static_cast<double>(q0 / static_cast<long double>(kTwoPi));
+  if (d == 0) {
+    c.order = 0;
+    c.linear = static_cast<double>(1.0L / (q0 * q0));
+    return c;
+  }
+  // Roots of Σ_{k≤d} q_k z^{d−k} (coefficient of z^j is q_{d−j}): double Aberth, long double
+  // Newton.
+  std::array<Cl, kMaxSize> coeffs{};
+  std::array<Cd, kMaxSize> coeffs_double{};
+  for (int j = 0; j <= d; ++j) {
+    coeffs[j] = q[d - j];
+    coeffs_double[j] =
+        Cd(static_cast<double>(q[d - j].real()), static_cast<double>(q[d - j].imag()));
+  }
+  std::array<Cd, kMaxPolynomialDegree> roots_double{};
+  const int found = polynomial_roots<double>(std::span<const Cd>(coeffs_double.data(), d + 1),
+                                             std::span(roots_double));
+  if (found != d) return uniform_cumulative(uniform, PixelStatus::numerical_failure);
+  std::array<Cl, kMaxOrder> roots{};
+  for (int k = 0; k < d; ++k) {
+    roots[k] = Cl(roots_double[k].real(), roots_double[k].imag());
+    for (int it = 0; it < 3; ++it) {
+      Cl p = coeffs[d];
+      Cl dp = 0;
+      for (int j = d - 1; j >= 0; --j) {
+        dp = dp * roots[k] + p;
+        p = p * roots[k] + coeffs[j];
+      }
+      if (std::abs(dp) > 0) roots[k] -= p / dp;
+    }
+    if (!(std::abs(roots[k]) < 1.0L) || !std::isfinite(static_cast<double>(roots[k].real())) ||
+        !std::isfinite(static_cast<double>(roots[k].imag())))
+      return uniform_cumulative(uniform, PixelStatus::numerical_failure);
+  }
+  // R_k = w_k^{d−1} / (q₀² Π_{j≠k}(w_k − w_j) Π_j (1 − conj(w_j) w_k)).
+  long double linear = 0;
+  for (int k = 0; k < d; ++k) {
+    Cl num = 1;
+    for (int j = 0; j < d - 1; ++j) num *= roots[k];
+    Cl den = q0 * q0;
+    for (int j = 0; j < d; ++j) {
+      if (j != k) den *= roots[k] - roots[j];
+      den *= 1.0L - std::conj(roots[j]) * roots[k];
+    }
+    const Cl r = num / den;
+    const Cd rd(static_cast<double>(r.real()), static_cast<double>(r.imag()));
+    if (!std::isfinite(rd.real()) || !std::isfinite(rd.imag()))
+      return uniform_cumulative(uniform, PixelStatus::numerical_failure);
+    c.pole[k] = Cd(static_cast<double>(roots[k].real()), static_cast<double>(roots[k].imag()));
+    c.residue[k] = rd;
+    c.log_at_zero[k] = log_one_minus(c.pole[k]);
+    linear += r.real();
+  }
+  c.order = d;
+  c.linear = static_cast<double>(linear);
+  return c;
+}
+
+namespace {
+double cumulative_in_turn(const MeseCumulative& c, double phi) noexcept {
+  const Cd rotation(std::cos(phi), -std::sin(phi));  // e^{−iφ}
+  double acc = c.linear * phi;
+  for (int k = 0; k < c.order; ++k) {
+    const Cd x = log_one_minus(c.pole[k] * rotation) - c.log_at_zero[k];
+    acc += 2.0 * (c.residue[k] * x).imag();
+  }
+  return c.scale * acc;
+}
+}  // namespace
+
+double mese_total_mass(const MeseCumulative& c) noexcept {
+  return c.scale * c.linear * kTwoPi;
+}
+
+double mese_cumulative(const MeseCumulative& c, double phase_rad) noexcept {
+  if (!std::isfinite(phase_rad)) return 0;
+  const double turns = std::floor(phase_rad / kTwoPi);
+  const double reduced = phase_rad - turns * kTwoPi;
+  const double total = mese_total_mass(c);
+  // Clamp: rounding near a sharp peak must not make H leave [0, total].
+  const double h = std::clamp(cumulative_in_turn(c, reduced), 0.0, total);
+  return turns * total + h;
+}
+
+bool mese_cumulative_frame(const MeseCumulative& c, std::span<double> mass) noexcept {
+  const int n = static_cast<int>(mass.size());
+  if (n < 1) return false;
+  double previous = 0;
+  const double total = mese_total_mass(c);
+  for (int i = 0; i < n; ++i) {
+    const double next = i + 1 == n ? total : mese_cumulative(c, kTwoPi * (i + 1) / n);
+    mass[i] = std::max(next - previous, 0.0);
+    previous = std::max(previous, next);
+  }
+  return true;
+}
+
+template MeseModel<float> mese_prepare<float>(std::span<const Complex<float>>) noexcept;
+template MeseModel<double> mese_prepare<double>(std::span<const Complex<double>>) noexcept;
+template float mese_denominator<float>(const MeseModel<float>&, float) noexcept;
+template double mese_denominator<double>(const MeseModel<double>&, double) noexcept;
+template float mese_density<float>(const MeseModel<float>&, float) noexcept;
+template double mese_density<double>(const MeseModel<double>&, double) noexcept;
+template class MeseFrameEvaluator<float>;
+template class MeseFrameEvaluator<double>;
+
+}  // namespace tofpipe::core
