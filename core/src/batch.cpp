@@ -1,10 +1,12 @@
 // Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
 #include "tofpipe/core/batch.hpp"
 
+#include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -284,9 +286,33 @@ PixelResult BatchSolver::first_return_of(const PisarenkoResult<float>& fit) cons
   return r;
 }
 
-PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>>) const noexcept {
+PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const noexcept {
+  // "Model no more than a scene needs": the cheapest model that explains the data within the
+  // noise (A's select_model, from the Toeplitz spectrum), then that model's range.
+  ModelSelectionOptions<float> options;
+  // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
+  options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
+  const ModelDecision<float> decision = select_model<float>(b, options);
   PixelResult r;
-  r.status = PixelStatus::bad_parameter;
+  switch (decision.model) {
+    case SceneModel::no_signal:
+      r.status = PixelStatus::no_signal;
+      return r;
+    case SceneModel::single_return: {
+      // One Dirac (+ uniform): b_j = w e^{ijφ} for j ≥ 1, so arg b₁ is exact and cheapest.
+      r = from_estimate(naive_range(b[1], params_.base_frequency_hz, params_.min_amplitude));
+      break;
+    }
+    case SceneModel::sparse:
+      r = solve_pisarenko(b);
+      break;
+    case SceneModel::diffuse:
+      r = solve_mese(b);
+      break;
+  }
+  if (r.status == PixelStatus::ok && decision.status != PixelStatus::ok)
+    r.status = decision.status;  // e.g. invalid_measurement beyond noise, not repaired
+  r.confidence = 0;              // no bounds per model yet (see batch.hpp)
   return r;
 }
 

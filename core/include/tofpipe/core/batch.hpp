@@ -83,7 +83,9 @@ struct BatchParams {
   double low_frequency_hz = 0;   ///< 0 → harmonic_low · base_frequency_hz
   double high_frequency_hz = 0;  ///< 0 → harmonic_high · base_frequency_hz
   double max_range_m = 0;        ///< 0 → extended unambiguous range c/(2 gcd)
-  double noise_sigma = 1e-2;     ///< per real component of b (weights, χ² test)
+  /// σ of the noise per real component of each b_j [moment units]: two_frequency weights and
+  /// χ² test; adaptive model selection (as σ·√2 per complex moment).
+  double noise_sigma = 1e-2;
   double ambiguity_margin_chi2 = 9.0;
 
   // two_dirac
