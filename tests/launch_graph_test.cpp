@@ -64,11 +64,20 @@ TEST_F(LaunchGraph, DemoGraphDeliversFramesAndCtrlCStopsItWithin2s) {
   BackgroundTofpipe launch(
       {"launch", source_path("launch/demo.yaml"), "--no-color", "rate_hz:=50", "topic:=" + topic_});
   // Frames arrive at the listener, read in place from shared memory, payload intact.
-  const auto first = launch.wait_for(
-      R"(\[listener\] .*first frame 160x120 m=8 seq \d+ read in place at /dev/shm/)", 15s);
-  ASSERT_FALSE(first.empty()) << launch.output();
-  const auto report = launch.wait_for(R"(\[listener\] .*received ([1-9]\d+) frames on )", 10s);
-  ASSERT_FALSE(report.empty()) << launch.output();
+  ASSERT_TRUE(launch.wait_until(
+      [](const std::string& out) {
+        return out.find("first frame 160x120 m=8 seq ") != std::string::npos &&
+               out.find(" read in place at /dev/shm/") != std::string::npos;
+      },
+      15s))
+      << launch.output();
+  ASSERT_TRUE(launch.wait_until(
+      [](const std::string& out) {
+        const auto counts = numbers_between(out, "received ", " frames on ");
+        return !counts.empty() && counts.back() >= 10;
+      },
+      10s))
+      << launch.output();
 
   // The CLI sees the graph while it runs.
   const auto topics = run_tofpipe({"topic", "list"});
@@ -86,10 +95,9 @@ TEST_F(LaunchGraph, DemoGraphDeliversFramesAndCtrlCStopsItWithin2s) {
   const auto hz = run_tofpipe({"topic", "hz", topic_, "--duration", "2.5"});
   EXPECT_EQ(hz.exit_code, runtime::kExitOk) << hz.output;
   // 50 Hz publisher: the measured rate is within 20 % (a loaded 2-core machine).
-  const std::regex rate_re(R"((\d+\.\d+) Hz)");
-  std::smatch rate;
-  ASSERT_TRUE(std::regex_search(hz.output, rate, rate_re)) << hz.output;
-  EXPECT_NEAR(std::stod(rate[1]), 50.0, 10.0) << hz.output;
+  const auto rates = numbers_between(hz.output, topic_ + ": ", " Hz");
+  ASSERT_FALSE(rates.empty()) << hz.output;
+  EXPECT_NEAR(rates.back(), 50.0, 10.0) << hz.output;
   const auto echo = run_tofpipe({"topic", "echo", topic_, "-n", "2"});
   EXPECT_EQ(echo.exit_code, runtime::kExitOk) << echo.output;
   EXPECT_CONTAINS(echo.output, "type: MomentFrame v1");
@@ -148,17 +156,22 @@ TEST_F(LaunchGraph, CrashedTalkerIsRestartedAndTheStreamResumes) {
   EXPECT_EQ(launch.started_pids().size(), 4u) << out;
   // The listener kept running across the restarts and got frames from more than one talker
   // life (each life publishes 20).
-  const std::regex total_re(R"(received (\d+) frames in total, 0 payload errors)");
-  std::smatch total;
-  ASSERT_TRUE(std::regex_search(out, total, total_re)) << out;
-  EXPECT_GT(std::stoi(total[1]), 20) << out;
+  const auto totals = numbers_between(out, "received ", " frames in total, 0 payload errors");
+  ASSERT_EQ(totals.size(), 1u) << out;
+  EXPECT_GT(totals[0], 20) << out;
   expect_all_gone(launch.started_pids());
 }
 
 TEST_F(LaunchGraph, KillingTheLauncherLeavesNoOrphans) {
   BackgroundTofpipe launch(
       {"launch", source_path("launch/demo.yaml"), "--no-color", "topic:=" + topic_});
-  ASSERT_FALSE(launch.wait_for(R"(\[listener\] .*running)", 15s).empty()) << launch.output();
+  ASSERT_TRUE(launch.wait_until(
+      [](const std::string& out) {
+        return out.find("[listener] ") != std::string::npos &&
+               out.find("I [listener] running") != std::string::npos;
+      },
+      15s))
+      << launch.output();
   const auto node_pids = launch.started_pids();
   ASSERT_EQ(node_pids.size(), 2u);
   ::kill(launch.pid(), SIGKILL);  // no chance to clean up: PR_SET_PDEATHSIG must do it
@@ -175,7 +188,12 @@ TEST_F(LaunchGraph, LauncherStartsRoudiWhenNoneRunsAndStopsOnlyThat) {
   {
     BackgroundTofpipe launch(
         {"launch", source_path("launch/demo.yaml"), "--no-color", "topic:=" + topic_});
-    ASSERT_FALSE(launch.wait_for(R"(\[listener\] .*received [1-9]\d* frames on )", 20s).empty())
+    ASSERT_TRUE(launch.wait_until(
+        [](const std::string& out) {
+          const auto counts = numbers_between(out, "received ", " frames on ");
+          return !counts.empty() && counts.back() >= 1;
+        },
+        20s))
         << launch.output();
     EXPECT_CONTAINS(launch.output(), "[launch] started iox-roudi (pid ");
     ::kill(launch.pid(), SIGINT);

@@ -6,10 +6,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <mutex>
-#include <regex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,6 +34,25 @@ inline launcher::CapturedRun run_tofpipe(
     std::vector<std::string> args, std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
   args.insert(args.begin(), tofpipe_binary());
   return launcher::run_and_capture(args, {}, timeout);
+}
+
+/// The numbers written between `before` and `after` anywhere in `text` ("received 12 frames on"
+/// with before "received ", after " frames on" gives 12), in order.
+inline std::vector<double> numbers_between(const std::string& text, const std::string& before,
+                                           const std::string& after) {
+  std::vector<double> out;
+  for (std::size_t pos = text.find(before); pos != std::string::npos;
+       pos = text.find(before, pos + 1)) {
+    const std::size_t start = pos + before.size();
+    std::size_t end = start;
+    while (end < text.size() &&
+           (std::isdigit(static_cast<unsigned char>(text[end])) != 0 || text[end] == '.')) {
+      ++end;
+    }
+    if (end == start || text.compare(end, after.size(), after) != 0) continue;
+    out.push_back(std::stod(text.substr(start, end - start)));
+  }
+  return out;
 }
 
 /// True if `pid` no longer runs (absent, or a zombie nobody has reaped yet).
@@ -62,20 +83,15 @@ class BackgroundTofpipe {
     std::lock_guard lock(mutex_);
     return output_;
   }
-  /// Waits until the output matches `pattern` (ECMAScript regex); returns the match or "".
-  std::smatch wait_for(const std::string& pattern, std::chrono::milliseconds timeout) {
-    const std::regex re(pattern);
+  /// Waits until `done(output)` holds; false on timeout.
+  bool wait_until(const std::function<bool(const std::string&)>& done,
+                  std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (true) {
-      {
-        std::lock_guard lock(mutex_);
-        snapshot_ = output_;
-      }
-      std::smatch match;
-      if (std::regex_search(snapshot_, match, re)) return match;
-      if (std::chrono::steady_clock::now() >= deadline) return {};
+    while (!done(output())) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
+    return true;
   }
   /// Waits for the process to exit; returns its exit code, or -1 (signal / timeout).
   int wait_exit(std::chrono::milliseconds timeout) {
@@ -96,9 +112,12 @@ class BackgroundTofpipe {
   std::vector<pid_t> started_pids() const {
     std::vector<pid_t> pids;
     const std::string text = output();
-    const std::regex re(R"(\[launch\] started \w+ \(pid (\d+))");
-    for (std::sregex_iterator it(text.begin(), text.end(), re), end; it != end; ++it) {
-      pids.push_back(static_cast<pid_t>(std::stoi((*it)[1])));
+    for (std::size_t pos = text.find("[launch] started "); pos != std::string::npos;
+         pos = text.find("[launch] started ", pos + 1)) {
+      const std::size_t line_end = text.find('\n', pos);
+      const std::size_t pid_at = text.find(" (pid ", pos);
+      if (pid_at == std::string::npos || pid_at > line_end) continue;  // "started iox-roudi"
+      pids.push_back(static_cast<pid_t>(std::stoi(text.substr(pid_at + 6))));
     }
     return pids;
   }
@@ -129,7 +148,6 @@ class BackgroundTofpipe {
   std::thread reader_;
   mutable std::mutex mutex_;
   std::string output_;
-  std::string snapshot_;
   bool exited_ = false;
   int exit_code_ = -1;
 };
