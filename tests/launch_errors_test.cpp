@@ -104,7 +104,7 @@ TEST_F(LaunchErrors, ArgumentSubstitutionReachesTheNodesParameters) {
   const auto run = run_tofpipe({"launch", source_path("launch/demo.yaml"), "rate_hz:=0"});
   EXPECT_EQ(run.exit_code, runtime::kExitUsageError);
   EXPECT_CONTAINS(run.output,
-                  "include/talker.yaml:16: node 'talker': parameter 'rate_hz' = '0' "
+                  "include/talker.yaml:17: node 'talker': parameter 'rate_hz' = '0' "
                   "is out of range");
   const auto ok = run_tofpipe({"launch", source_path("launch/demo.yaml"), "--check", "--print",
                                "rate_hz:=60", "topic:=/other/moments"});
@@ -135,6 +135,18 @@ TEST_F(LaunchErrors, BadCommandLineArgumentsAreUsageErrors) {
   EXPECT_EQ(run.exit_code, runtime::kExitUsageError);
   run = run_tofpipe({"topic", "hz", "not a topic"});
   EXPECT_EQ(run.exit_code, runtime::kExitUsageError);
+}
+
+TEST_F(LaunchErrors, EveryCheckedInLaunchFileValidates) {
+  // Structure, node types and every node's parameters (tofpipe launch --check), no RouDi.
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(source_path("launch"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    const auto run = run_tofpipe({"launch", entry.path().string(), "--check"});
+    EXPECT_EQ(run.exit_code, runtime::kExitOk) << entry.path() << ":\n" << run.output;
+    ++checked;
+  }
+  EXPECT_GE(checked, 2);  // demo.yaml, two_talkers.yaml at least
 }
 
 TEST_F(LaunchErrors, EverySubcommandHasHelp) {

@@ -6,6 +6,7 @@ args:
   rate_hz: 30
   width: 160
   height: 120
+  frame_id: $(env TOFPIPE_FRAME_ID camera0_optical)   # REP-103 optical frame of the data
   crash_after_frames: 0
   restart: on-failure
   max_restarts: 5
@@ -17,7 +18,7 @@ nodes:
       width: $(arg width)
       height: $(arg height)
       m: 8
-      frame_id: $(env TOFPIPE_FRAME_ID camera0_optical)
+      frame_id: $(arg frame_id)
       crash_after_frames: $(arg crash_after_frames)
     remap:
       moments: $(arg topic)
