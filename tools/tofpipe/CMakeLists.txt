@@ -31,11 +31,3 @@ if(TOFPIPE_CLI_HAS_MOMENTS AND TOFPIPE_BUILD_TESTS)
   target_compile_definitions(moments_command_test PRIVATE
     TOFPIPE_VECTORS_DIR="${PROJECT_SOURCE_DIR}/../shared/vectors")
 endif()
-
-if(TOFPIPE_CLI_HAS_MOMENTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/moments_command_test.cpp)
-  tofpipe_test(tofpipe_moments_command_test moments_command_test.cpp
-    LIBS tofpipe::core CLI11::CLI11)
-  if(TARGET tofpipe_moments_command_test)
-    target_sources(tofpipe_moments_command_test PRIVATE moments_command.cpp)
-  endif()
-endif()
