@@ -171,14 +171,18 @@ TEST_F(SupervisorTest, ShutdownSendsSigtermThenSigkillAfterTheGracePeriod) {
                 node("stubborn", "trap '' TERM; sleep 30 & echo $! > " + pid_file.string() +
                                      "; while true; do sleep 0.05; done")},
                fast());
-  std::thread stopper([] {
-    std::this_thread::sleep_for(300ms);
+  // Ctrl-C once the stubborn node has installed its trap (it writes the pid file after it).
+  Clock::time_point interrupted{};
+  std::thread stopper([&] {
+    for (int i = 0; i < 500 && !fs::exists(pid_file); ++i) std::this_thread::sleep_for(10ms);
+    std::this_thread::sleep_for(50ms);
+    interrupted = Clock::now();
     ::kill(::getpid(), SIGINT);  // what Ctrl-C does to the launcher
   });
-  const auto start = Clock::now();
   const int code = run(s);
-  const auto stop_took = Clock::now() - start - 300ms;
+  const auto stopped = Clock::now();
   stopper.join();
+  const auto stop_took = stopped - interrupted;
   EXPECT_EQ(code, runtime::kExitOk);
   EXPECT_CONTAINS(s.outcomes()[0].last_exit, "signal 15");
   EXPECT_CONTAINS(s.outcomes()[1].last_exit, "signal 9");
