@@ -98,7 +98,12 @@ TEST_F(SupervisorTest, PrefixesEveryLineOfStdoutAndStderrWithTheNodeName) {
   EXPECT_CONTAINS(output_, "[alpha] hello\n");
   EXPECT_CONTAINS(output_, "[alpha] oops\n");
   EXPECT_CONTAINS(output_, "[alpha] no newline\n");
-  EXPECT_CONTAINS(output_, "[beta] one\n[beta] two\n");
+  // Lines of one node keep their order (other nodes' lines may come in between).
+  const auto one = output_.find("[beta] one\n");
+  const auto two = output_.find("[beta] two\n");
+  ASSERT_NE(one, std::string::npos) << output_;
+  ASSERT_NE(two, std::string::npos) << output_;
+  EXPECT_LT(one, two);
   EXPECT_CONTAINS(output_, "[launch] started alpha");
 }
 
