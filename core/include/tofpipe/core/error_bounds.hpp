@@ -1,0 +1,68 @@
+// Sharp bounds on the Poisson-smoothed density (seed 000, Sec. 5.2, after Karlsson & Georgiou
+// 2013): for every non-negative h with moments b_0..b_m (b_j = ∫ h e^{+ijφ} dφ),
+//
+//   lower(θ) ≤ (P_r * h)(θ) ≤ upper(θ),    P_r(φ) = (1/2π) (1 − r²) / |1 − r e^{iφ}|²,
+//
+// and both bounds are attained by some such h (they are sharp).
+//
+// Derivation used here (equivalent to the Weyl-disk / Szegő-polynomial form, but in terms of B
+// only). With c = r e^{−iθ} and the Carathéodory function F(z) = ∫ (1 + z e^{iφ})/(1 − z e^{iφ}) h
+// = b₀ + 2 Σ_{k≥1} b_k z^k, 2π (P_r * h)(θ) = Re F(c). The Gram matrix of the functions
+// e^{−ijφ} (j = 0..m) and e^{iφ}/(e^{iφ} − conj c) under h is positive semi-definite; its entries
+// are B-entries and affine functions of x = F(c):
+//   T_{jk} = b_{k−j},  G_{j,g} = a_j + v_j x,  a_j = Σ_{n<j} c^n b_{n−j} + c^j b₀/2,  v_j = c^j/2,
+//   G_{g,g} = Re x / (1 − r²).
+// The Schur complement turns G ⪰ 0 into the disk |x − x_c| ≤ ρ with
+//   x_c = (κ − β)/γ,  ρ² = (|κ − β|² − αγ)/γ²,  κ = 1/(2(1 − r²)),
+//   α = a*T⁻¹a, β = v*T⁻¹a, γ = v*T⁻¹v,
+// so 2π·bounds = Re x_c ∓ ρ. error_bounds_test checks this against a brute-force linear program
+// over discretized densities.
+#pragma once
+
+#include <array>
+#include <span>
+
+#include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/status.hpp"
+
+namespace tofpipe::core {
+
+/// Per-pixel data for the bounds: the moments and the Cholesky factor of T = (b_{k−j}).
+template <class T>
+struct SmoothedBoundsModel {
+  int m = 0;
+  PixelStatus status = PixelStatus::bad_parameter;
+  T r = 0;  ///< Poisson kernel parameter in (0, 1)
+  T b0 = 0;
+  std::array<Complex<T>, kMaxSize> b{};
+  std::array<Complex<T>, kMaxSize * kMaxSize> cholesky{};  ///< L (row-major), T = L L*
+};
+
+template <class T>
+struct SmoothedBounds {
+  T lower = 0;  ///< [units of b per rad]
+  T upper = 0;
+};
+
+/// Poisson kernel P_r(φ) [1/rad].
+template <class T>
+T poisson_kernel(T r, T phase_rad) noexcept;
+
+/// Status: ok; bad_parameter (m ∉ 1..kMaxOrder or r ∉ (0, 1)); no_signal (b₀ ≤ 0 or not finite);
+/// invalid_measurement (B not positive definite: no non-negative h has these moments). For every
+/// non-ok status the bounds are the trivial ones valid for any mass b₀ (or 0 if b₀ ≤ 0):
+/// [b₀ (1 − r) / (2π (1 + r)), b₀ (1 + r) / (2π (1 − r))].
+template <class T>
+SmoothedBoundsModel<T> smoothed_bounds_prepare(std::span<const Complex<T>> b, T r) noexcept;
+
+/// Bounds at one phase θ [rad]. O(m²).
+template <class T>
+SmoothedBounds<T> smoothed_bounds(const SmoothedBoundsModel<T>& model, T theta_rad) noexcept;
+
+/// Bounds on θ_n = 2π n / N (the transient-frame grid, MeseFrameEvaluator's phases): per-pixel
+/// confidence bands. lower.size() = upper.size() = N ≥ 1; returns false otherwise.
+template <class T>
+bool smoothed_bounds_frame(const SmoothedBoundsModel<T>& model, std::span<T> lower,
+                           std::span<T> upper) noexcept;
+
+}  // namespace tofpipe::core

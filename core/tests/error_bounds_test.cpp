@@ -1,0 +1,283 @@
+// Bounds on the Poisson-smoothed density (seed 000, Sec. 5.2; Karlsson & Georgiou 2013) against
+// a brute-force linear program over discretized densities, ground truth and the MESE.
+#include "tofpipe/core/error_bounds.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "mese_test_support.hpp"
+#include "tofpipe/core/mese.hpp"
+
+namespace tofpipe::core {
+namespace {
+
+using testing::Cd;
+using testing::kTau;
+
+/// Dense two-phase simplex (Bland's rule): max cᵀw s.t. A w = rhs, w ≥ 0. Returns false if
+/// infeasible. Small problems only (test code).
+bool simplex_max(std::vector<std::vector<double>> a, std::vector<double> rhs,
+                 const std::vector<double>& cost, double& optimum) {
+  const int rows = static_cast<int>(a.size());
+  const int vars = static_cast<int>(cost.size());
+  for (int i = 0; i < rows; ++i)
+    if (rhs[i] < 0) {
+      for (double& x : a[i]) x = -x;
+      rhs[i] = -rhs[i];
+    }
+  // Tableau columns: vars, rows artificials, rhs.
+  const int cols = vars + rows + 1;
+  std::vector<std::vector<double>> t(rows + 1, std::vector<double>(cols, 0.0));
+  std::vector<int> basis(rows);
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < vars; ++j) t[i][j] = a[i][j];
+    t[i][vars + i] = 1;
+    t[i][cols - 1] = rhs[i];
+    basis[i] = vars + i;
+  }
+  auto pivot = [&](int pr, int pc) {
+    const double p = t[pr][pc];
+    for (double& x : t[pr]) x /= p;
+    for (int i = 0; i <= rows; ++i)
+      if (i != pr && t[i][pc] != 0) {
+        const double f = t[i][pc];
+        for (int j = 0; j < cols; ++j) t[i][j] -= f * t[pr][j];
+      }
+    basis[pr] = pc;
+  };
+  auto run = [&](int allowed_cols) {
+    for (int iter = 0; iter < 100000; ++iter) {
+      int pc = -1;
+      for (int j = 0; j < allowed_cols; ++j)
+        if (t[rows][j] < -1e-12) {
+          pc = j;
+          break;
+        }
+      if (pc < 0) return true;
+      int pr = -1;
+      double best = 0;
+      for (int i = 0; i < rows; ++i)
+        if (t[i][pc] > 1e-12) {
+          const double ratio = t[i][cols - 1] / t[i][pc];
+          if (pr < 0 || ratio < best - 1e-15 ||
+              (std::abs(ratio - best) <= 1e-15 && basis[i] < basis[pr])) {
+            pr = i;
+            best = ratio;
+          }
+        }
+      if (pr < 0) return false;  // unbounded
+      pivot(pr, pc);
+    }
+    return false;
+  };
+  // Phase I: minimise the sum of artificials (objective row = −Σ rows).
+  for (int j = 0; j < cols; ++j) {
+    double s = 0;
+    for (int i = 0; i < rows; ++i)
+      if (j < vars || j == cols - 1) s += t[i][j];
+    t[rows][j] = j < vars ? -s : (j == cols - 1 ? -s : 0.0);
+  }
+  if (!run(vars + rows)) return false;
+  if (-t[rows][cols - 1] > 1e-9 * (1 + std::abs(rhs[0]))) return false;  // infeasible
+  // Drive artificials out of the basis where possible.
+  for (int i = 0; i < rows; ++i)
+    if (basis[i] >= vars)
+      for (int j = 0; j < vars; ++j)
+        if (std::abs(t[i][j]) > 1e-9) {
+          pivot(i, j);
+          break;
+        }
+  // Phase II objective: maximise cᵀw ⇔ reduced costs of −c.
+  for (int j = 0; j < cols; ++j) t[rows][j] = j < vars ? -cost[j] : 0.0;
+  for (int i = 0; i < rows; ++i) {
+    const int bj = basis[i];
+    if (bj < vars && cost[bj] != 0)
+      for (int j = 0; j < cols; ++j) t[rows][j] += cost[bj] * t[i][j];
+  }
+  if (!run(vars)) return false;
+  optimum = t[rows][cols - 1];
+  return true;
+}
+
+/// A measure on the grid φ_n = 2π n / N: sparse returns on grid points plus a discrete uniform
+/// part.
+struct GridMeasure {
+  std::vector<double> weight;  // N
+  std::vector<Cd> moments(int m) const {
+    const int n = static_cast<int>(weight.size());
+    std::vector<Cd> b(m + 1, Cd(0));
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j <= m; ++j) b[j] += weight[i] * std::polar(1.0, j * kTau * i / n);
+    b[0] = Cd(b[0].real(), 0);
+    return b;
+  }
+  double smoothed(double r, double theta) const {
+    const int n = static_cast<int>(weight.size());
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += weight[i] * poisson_kernel(r, theta - kTau * i / n);
+    return s;
+  }
+};
+
+GridMeasure random_grid_measure(std::mt19937_64& rng, int n, int returns, double uniform_mass) {
+  GridMeasure g;
+  g.weight.assign(n, uniform_mass / n);
+  std::uniform_int_distribution<int> where(0, n - 1);
+  std::uniform_real_distribution<double> w(0.2, 1.0);
+  for (int k = 0; k < returns; ++k) g.weight[where(rng)] += w(rng);
+  return g;
+}
+
+/// LP optimum of Σ w_n P_r(θ − φ_n) over w ≥ 0 on the grid with the moment constraints of b.
+bool lp_bound(const std::vector<Cd>& b, int n, double r, double theta, bool maximise,
+              double& value) {
+  const int m = static_cast<int>(b.size()) - 1;
+  std::vector<std::vector<double>> a;
+  std::vector<double> rhs;
+  std::vector<double> row(n);
+  for (int i = 0; i < n; ++i) row[i] = 1;
+  a.push_back(row);
+  rhs.push_back(b[0].real());
+  for (int j = 1; j <= m; ++j) {
+    for (int i = 0; i < n; ++i) row[i] = std::cos(j * kTau * i / n);
+    a.push_back(row);
+    rhs.push_back(b[j].real());
+    for (int i = 0; i < n; ++i) row[i] = std::sin(j * kTau * i / n);
+    a.push_back(row);
+    rhs.push_back(b[j].imag());
+  }
+  std::vector<double> cost(n);
+  for (int i = 0; i < n; ++i)
+    cost[i] = (maximise ? 1 : -1) * poisson_kernel(r, theta - kTau * i / n);
+  double opt = 0;
+  if (!simplex_max(a, rhs, cost, opt)) return false;
+  value = maximise ? opt : -opt;
+  return true;
+}
+
+TEST(ErrorBoundsTest, PoissonKernelIsNormalised) {
+  for (double r : {0.3, 0.9}) {
+    const double integral =
+        testing::integrate([&](double p) { return poisson_kernel(r, p); }, 0, kTau, {}, 1e-13);
+    EXPECT_NEAR(integral, 1.0, 1e-12);
+  }
+}
+
+// The LP optimum over discretized densities lies inside the closed-form bounds and approaches them.
+TEST(ErrorBoundsTest, BoundsContainAndMatchLinearProgram) {
+  std::mt19937_64 rng(52);
+  const int n = 360;
+  double worst_gap = 0, worst_violation = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const int m = 1 + trial % 6;
+    const double r = trial % 2 ? 0.6 : 0.85;
+    const auto truth = random_grid_measure(rng, n, 1 + trial % m, 0.3);
+    const auto b = truth.moments(m);
+    const auto model = smoothed_bounds_prepare<double>(b, r);
+    ASSERT_EQ(model.status, PixelStatus::ok);
+    for (double theta : {0.5, 2.0, 3.7, 5.5}) {
+      const auto bounds = smoothed_bounds(model, theta);
+      double lp_max = 0, lp_min = 0;
+      ASSERT_TRUE(lp_bound(b, n, r, theta, true, lp_max)) << "trial " << trial;
+      ASSERT_TRUE(lp_bound(b, n, r, theta, false, lp_min)) << "trial " << trial;
+      const double width = bounds.upper - bounds.lower;
+      const double scale = b[0].real();
+      worst_violation = std::max(
+          {worst_violation, (lp_max - bounds.upper) / scale, (bounds.lower - lp_min) / scale});
+      EXPECT_LE(lp_max, bounds.upper + 1e-9 * scale) << "m=" << m << " theta=" << theta;
+      EXPECT_GE(lp_min, bounds.lower - 1e-9 * scale) << "m=" << m << " theta=" << theta;
+      // Sharpness: the discretized optimum comes close (grid spacing 1°).
+      const double gap =
+          std::max(bounds.upper - lp_max, lp_min - bounds.lower) / std::max(width, 1e-300);
+      worst_gap = std::max(worst_gap, gap);
+      EXPECT_LE(bounds.upper - lp_max, 0.02 * width + 1e-9 * scale)
+          << "m=" << m << " theta=" << theta;
+      EXPECT_LE(lp_min - bounds.lower, 0.02 * width + 1e-9 * scale)
+          << "m=" << m << " theta=" << theta;
+    }
+  }
+  std::printf("LP vs closed form: worst violation %.3g (x b0), worst gap %.3g of the band width\n",
+              worst_violation, worst_gap);
+}
+
+// Ground truth (sparse + uniform) and the MESE (which shares the moments) lie inside the bounds.
+TEST(ErrorBoundsTest, GroundTruthAndMeseLieInside) {
+  std::mt19937_64 rng(53);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int m = 1 + trial % 8;
+    const double r = 0.5 + 0.45 * (trial % 5) / 4.0;
+    auto truth = testing::random_sparse(rng, 1 + trial % m, 0.05 + 0.1 * (trial % 3));
+    const auto b = truth.moments(m);
+    const auto model = smoothed_bounds_prepare<double>(b, r);
+    ASSERT_EQ(model.status, PixelStatus::ok);
+    const auto mese = mese_prepare<double>(b);
+    std::vector<double> lower(64), upper(64);
+    ASSERT_TRUE(smoothed_bounds_frame(model, std::span(lower), std::span(upper)));
+    for (int i = 0; i < 64; ++i) {
+      const double theta = kTau * i / 64;
+      double gt = truth.uniform_mass / kTau;
+      for (std::size_t k = 0; k < truth.phase.size(); ++k)
+        gt += truth.weight[k] * poisson_kernel(r, theta - truth.phase[k]);
+      const double tol = 1e-9 * b[0].real();
+      EXPECT_GE(gt, lower[i] - tol) << "trial " << trial << " i " << i;
+      EXPECT_LE(gt, upper[i] + tol) << "trial " << trial << " i " << i;
+      const double smoothed_mese = testing::integrate(
+          [&](double p) { return mese_density(mese, p) * poisson_kernel(r, theta - p); }, 0, kTau,
+          {truth.phase.begin(), truth.phase.end()}, 1e-12);
+      EXPECT_GE(smoothed_mese, lower[i] - 1e-7 * b[0].real()) << "trial " << trial << " i " << i;
+      EXPECT_LE(smoothed_mese, upper[i] + 1e-7 * b[0].real()) << "trial " << trial << " i " << i;
+      EXPECT_LE(lower[i], upper[i]);
+    }
+  }
+}
+
+// A single return without uniform part is the only density with its moments (Thm. 2): the band
+// collapses onto the truth.
+TEST(ErrorBoundsTest, BandShrinksForNearlySparseData) {
+  testing::SparseResponse truth{{1.0, 4.0}, {1.0, 0.5}, 1e-6};
+  const auto b = truth.moments(4);
+  const auto model = smoothed_bounds_prepare<double>(b, 0.8);
+  ASSERT_EQ(model.status, PixelStatus::ok);
+  for (double theta : {0.0, 1.0, 2.5, 4.0}) {
+    const auto bounds = smoothed_bounds(model, theta);
+    const double gt = truth.uniform_mass / kTau + poisson_kernel(0.8, theta - 1.0) +
+                      0.5 * poisson_kernel(0.8, theta - 4.0);
+    EXPECT_LT(bounds.upper - bounds.lower, 1e-3 * gt);
+    EXPECT_GE(gt, bounds.lower - 1e-9);
+    EXPECT_LE(gt, bounds.upper + 1e-9);
+  }
+  // Float agrees with double on well-conditioned data.
+  testing::SparseResponse diffuse{{1.0, 4.0}, {1.0, 0.5}, 0.5};
+  const auto bd = diffuse.moments(4);
+  std::vector<Complex<float>> bf(bd.begin(), bd.end());
+  const auto md = smoothed_bounds_prepare<double>(bd, 0.8);
+  const auto mf = smoothed_bounds_prepare<float>(bf, 0.8f);
+  ASSERT_EQ(mf.status, PixelStatus::ok);
+  for (double theta : {0.3, 2.0, 5.0}) {
+    const auto d = smoothed_bounds(md, theta);
+    const auto f = smoothed_bounds(mf, static_cast<float>(theta));
+    EXPECT_NEAR(f.lower, d.lower, 1e-4 * d.upper);
+    EXPECT_NEAR(f.upper, d.upper, 1e-4 * d.upper);
+  }
+}
+
+TEST(ErrorBoundsTest, InvalidInputGivesTrivialBounds) {
+  const std::vector<Cd> bad = {Cd(1, 0), Cd(1.3, 0)};
+  const auto model = smoothed_bounds_prepare<double>(bad, 0.5);
+  EXPECT_EQ(model.status, PixelStatus::invalid_measurement);
+  const auto bounds = smoothed_bounds(model, 1.0);
+  EXPECT_NEAR(bounds.lower, (1 - 0.5) / (kTau * 1.5), 1e-15);
+  EXPECT_NEAR(bounds.upper, 1.5 / (kTau * 0.5), 1e-15);
+  EXPECT_EQ(smoothed_bounds_prepare<double>(bad, 1.0).status, PixelStatus::bad_parameter);
+  EXPECT_EQ(smoothed_bounds_prepare<double>(bad, 0.0).status, PixelStatus::bad_parameter);
+  const std::vector<Cd> dark = {Cd(0, 0), Cd(0, 0)};
+  EXPECT_EQ(smoothed_bounds_prepare<double>(dark, 0.5).status, PixelStatus::no_signal);
+  std::vector<double> lo(3), hi(4);
+  EXPECT_FALSE(smoothed_bounds_frame(model, std::span(lo), std::span(hi)));
+}
+
+}  // namespace
+}  // namespace tofpipe::core
