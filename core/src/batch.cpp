@@ -1,6 +1,8 @@
 // Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
 #include "tofpipe/core/batch.hpp"
 
+#include "tofpipe/core/mese.hpp"
+#include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 
@@ -121,11 +123,21 @@ void BatchSolver::prepare(const BatchParams& params) {
       break;
     case Method::mese:
     case Method::adaptive:
-      fail("method '" + std::string(to_string(params.method)) +
-           "' is not available in this build yet");
+      if (!(params.relative_threshold > 0.0f))
+        fail(std::string(to_string(params.method)) +
+             ": relative_threshold must be in (0, 1) for the MESE peak search, got " +
+             str(params.relative_threshold));
+      if (params.method == Method::adaptive &&
+          (!(params.noise_sigma >= 0.0) || !std::isfinite(params.noise_sigma)))
+        fail("adaptive: noise_sigma must be >= 0, got " + str(params.noise_sigma));
+      pisarenko_options_ = PisarenkoOptions<float>{};
+      pisarenko_options_.no_signal_level = params.min_amplitude;
+      break;
   }
   params_ = params;
   meters_per_radian_ = float(phase_to_range(1.0, params.base_frequency_hz));
+  mese_range_options_ = {.relative_threshold = params.relative_threshold,
+                         .base_frequency_hz = params.base_frequency_hz};
   prepared_ = true;
 }
 
@@ -242,9 +254,37 @@ PixelResult BatchSolver::solve_two_dirac(std::span<const Complex<float>> b) cons
   return r;
 }
 
-PixelResult BatchSolver::solve_mese(std::span<const Complex<float>>) const noexcept {
+PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noexcept {
   PixelResult r;
-  r.status = PixelStatus::bad_parameter;
+  std::array<Complex<float>, kMaxSize> moments{};
+  std::copy(b.begin(), b.end(), moments.begin());
+  const std::span<Complex<float>> work(moments.data(), b.size());
+  if (params_.estimate_b0) estimate_b0<float>(work, params_.relative_bias);
+  if (!(work[0].real() > params_.min_amplitude) || !(work[0].real() > 0.0f)) {
+    r.status = PixelStatus::no_signal;
+    return r;
+  }
+  // Sec. 4.3 / 6: bias so that λ_min ≥ ε·b₀ (repairs indefinite B and makes Eq. 2 applicable).
+  bool biased = false;
+  if (params_.apply_bias)
+    biased = bias<float>(work, params_.relative_bias, params_.bias_mode).changed;
+  const MeseModel<float> model = mese_prepare<float>(work);
+  // MESE gives a density, not return weights: amplitude is the total light b₀ (after biasing);
+  // direct/indirect are left 0 (use pisarenko or adaptive for the Sec. 5.1 separation).
+  r.amplitude = work[0].real();
+  if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
+    r.status = model.status;
+    return r;
+  }
+  const MeseRange<float> peak = mese_range_fast<float>(model, mese_range_options_);
+  r.status = peak.status;
+  if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) return r;
+  r.range = peak.range_m;
+  int above = 0;
+  for (int k = 0; k < peak.peak_count; ++k)
+    above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
+  r.returns = static_cast<std::uint8_t>(above);
+  if (biased && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   return r;
 }
 

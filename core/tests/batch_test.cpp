@@ -11,7 +11,11 @@
 #include <vector>
 
 #include "tofpipe/core/baselines.hpp"
+#include "tofpipe/core/mese.hpp"
+#include "tofpipe/core/mese_range.hpp"
+#include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 namespace {
@@ -198,6 +202,114 @@ TEST(Batch, PisarenkoRangeOfASparseResponse) {
   EXPECT_EQ(out.returns[0], 2);
 }
 
+// The MESE path spelled out per pixel: bias (Sec. 4.3, ε = 4·10⁻³ b₀), Eq. 2, first peak.
+PixelResult mese_reference(std::vector<Cf> b) {
+  PixelResult r;
+  const bool biased = bias<float>(b, 4e-3f, BiasMode::raise_b0).changed;
+  const auto model = mese_prepare<float>(b);
+  r.amplitude = b[0].real();
+  const auto peak =
+      mese_range_fast<float>(model, {.relative_threshold = 0.1, .base_frequency_hz = 23e6});
+  r.status = peak.status;
+  r.range = peak.range_m;
+  if (biased && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
+  return r;
+}
+
+TEST(Batch, MeseEqualsPerPixelCalls) {
+  for (int m : {3, 4, 8}) {
+    const Tile tile = realistic_tile(m, 400, 20 + m);
+    const BatchSolver solver(params_for(Method::mese, m));
+    Outputs out(tile.pixels.size());
+    ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+    int ok = 0;
+    for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      const PixelResult want = mese_reference(tile.pixels[p]);
+      EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << "m=" << m << " p=" << p;
+      EXPECT_EQ(out.range[p], want.range);
+      EXPECT_EQ(out.amplitude[p], want.amplitude);
+      ok += want.status == PixelStatus::ok || want.status == PixelStatus::biased;
+    }
+    EXPECT_GT(ok, 390);
+  }
+}
+
+TEST(Batch, MeseRangeOfOneReturnPlusUniformIsExact) {
+  // One Dirac at 3 m plus a uniform part: the MESE is symmetric about the return, its peak is
+  // the return (seed 000 Sec. 5.3).
+  Tile tile;
+  tile.m = 4;
+  std::vector<Cf> b(5);
+  for (int j = 0; j <= 4; ++j) b[j] = std::polar(0.8f, float(j * range_to_phase(3.0, 23e6)));
+  b[0] += 0.3f;
+  tile.pixels.push_back(b);
+  tile.build_soa();
+  const BatchSolver solver(params_for(Method::mese, 4));
+  Outputs out(1);
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  EXPECT_EQ(out.status[0], static_cast<std::uint8_t>(PixelStatus::ok));
+  EXPECT_NEAR(out.range[0], 3.0f, 1e-3f);
+  EXPECT_EQ(out.returns[0], 1);
+}
+
+TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
+  const int m = 4;
+  const double sigma = 1e-3;  // per real component
+  std::mt19937 rng(77);
+  std::normal_distribution<double> noise(0.0, sigma);
+  Tile tile;
+  tile.m = m;
+  for (int p = 0; p < 300; ++p) {
+    std::vector<Complex<double>> b(m + 1);
+    const int kind = p % 3;  // 0: one return, 1: two returns, 2: smooth (diffuse)
+    if (kind == 0) {
+      for (int j = 0; j <= m; ++j) b[j] = std::polar(1.0, j * (0.5 + 0.01 * p));
+    } else if (kind == 1) {
+      for (int j = 0; j <= m; ++j)
+        b[j] = std::polar(1.0, j * 1.0) + std::polar(0.6, j * (2.5 + 0.005 * p));
+    } else {
+      // Wrapped Gaussian of width 1 rad at 2 rad: b_j = e^{ij·2} e^{−j²σ²/2}.
+      for (int j = 0; j <= m; ++j) b[j] = std::polar(std::exp(-0.5 * j * j), 2.0 * j);
+    }
+    std::vector<Cf> bf(m + 1);
+    for (int j = 0; j <= m; ++j)
+      bf[j] = Cf(float(b[j].real() + noise(rng)), j ? float(b[j].imag() + noise(rng)) : 0.0f);
+    tile.pixels.push_back(bf);
+  }
+  tile.build_soa();
+  BatchParams params = params_for(Method::adaptive, m);
+  params.noise_sigma = sigma;
+  const BatchSolver solver(params);
+  const BatchSolver pis(params_for(Method::pisarenko, m));
+  const BatchSolver mese(params_for(Method::mese, m));
+  Outputs out(tile.pixels.size());
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  int counts[4] = {0, 0, 0, 0};
+  ModelSelectionOptions<float> options;
+  options.noise_sigma = float(sigma * std::sqrt(2.0));
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+    const auto decision = select_model<float>(tile.pixels[p], options);
+    ++counts[static_cast<int>(decision.model)];
+    PixelResult want;
+    if (decision.model == SceneModel::single_return) {
+      const auto e = naive_range(tile.pixels[p][1], 23e6, 0.0f);
+      want.range = e.range;
+    } else if (decision.model == SceneModel::sparse) {
+      want = pis.solve_pixel(tile.pixels[p]);
+    } else if (decision.model == SceneModel::diffuse) {
+      want = mese.solve_pixel(tile.pixels[p]);
+    }
+    EXPECT_EQ(out.range[p], want.range) << "pixel " << p;
+    if (p % 3 == 0) {
+      EXPECT_NEAR(out.range[p], phase_to_range(0.5 + 0.01 * p, 23e6), 0.02);
+    }
+  }
+  // Each scene kind was recognised for most of its pixels (A's selection, our dispatch).
+  EXPECT_GT(counts[static_cast<int>(SceneModel::single_return)], 80);
+  EXPECT_GT(counts[static_cast<int>(SceneModel::sparse)], 80);
+  EXPECT_GT(counts[static_cast<int>(SceneModel::diffuse)], 80);
+}
+
 TEST(Batch, BadParametersFailAtPrepare) {
   const auto rejects = [](BatchParams p) {
     EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
@@ -262,6 +374,8 @@ TEST(Batch, GarbageInputNeverProducesNaN) {
     configs.push_back(params_for(Method::two_frequency, m));
     configs.push_back(params_for(Method::two_dirac, m));
     configs.push_back(params_for(Method::pisarenko, m));
+    configs.push_back(params_for(Method::mese, m));
+    configs.push_back(params_for(Method::adaptive, m));
   }
   configs.erase(configs.begin() + 2);  // two_dirac at m = 3 is invalid
   std::mt19937 rng(17);

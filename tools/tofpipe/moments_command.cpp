@@ -20,6 +20,7 @@
 
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/mese.hpp"
+#include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/status.hpp"
 #include "tofpipe/core/toeplitz.hpp"
@@ -403,8 +404,13 @@ std::string solve_record(const MomentRecord& r, const MomentsOptions& options,
     was_biased = core::bias<double>(biased, options.relative_bias).changed;
   }
   const auto model = core::mese_prepare<double>(biased);
-  out << ",\"mese\":{\"status\":" << quoted(core::to_string(model.status))
-      << ",\"biased\":" << (was_biased ? "true" : "false") << "}";
+  // Range (Sec. 5.3): first local maximum above the threshold, exact variant (double).
+  const auto peak = core::mese_range_exact(model, {.relative_threshold = options.relative_threshold,
+                                                   .base_frequency_hz = r.frequency_hz});
+  out << ",\"mese\":{\"status\":" << quoted(core::to_string(peak.status))
+      << ",\"phase\":" << number(peak.phase_rad) << ",\"range\":" << number(peak.range_m)
+      << ",\"peaks\":" << peak.peak_count << ",\"biased\":" << (was_biased ? "true" : "false")
+      << "}";
 
   const PixelStatus overall = !valid && !was_biased ? PixelStatus::invalid_measurement
                               : r.b[0].real() <= 0  ? PixelStatus::no_signal

@@ -77,18 +77,26 @@ TEST(MomentsCommand, JsonLineGivesValidityLambdaAndPisarenkoReturns) {
   const auto lambda = numbers_after(j, "lambda_min");
   ASSERT_EQ(lambda.size(), 1u);
   EXPECT_NEAR(lambda[0], 0.0, 1e-9);  // two Diracs, m = 3: B singular (Theorem 2)
-  const auto phases = numbers_after(j, "phase");
+  const std::string pisarenko =
+      j.substr(j.find("\"pisarenko\""), j.find("\"mese\"") - j.find("\"pisarenko\""));
+  const auto phases = numbers_after(pisarenko, "phase");
   ASSERT_EQ(phases.size(), 2u) << j;
   EXPECT_NEAR(phases[0], 1.0, 1e-7);
   EXPECT_NEAR(phases[1], 2.5, 1e-7);
-  const auto ranges = numbers_after(j, "range");
+  const auto ranges = numbers_after(pisarenko, "range");
   ASSERT_GE(ranges.size(), 2u);
   EXPECT_NEAR(ranges[0], 299792458.0 * 1.0 / (4 * std::numbers::pi * 23e6), 1e-6);
-  const auto weights = numbers_after(j, "weight");
+  const auto weights = numbers_after(pisarenko, "weight");
   ASSERT_EQ(weights.size(), 2u);
   EXPECT_NEAR(weights[0], 1.0, 1e-7);
   EXPECT_NEAR(weights[1], 0.5, 1e-7);
-  EXPECT_NE(j.find("\"mese\":{"), std::string::npos);
+  // MESE of the biased moments (Sec. 4.3, 5.3): its first peak sits at the first return.
+  const auto mese = j.substr(j.find("\"mese\":{"));
+  const auto mese_phase = numbers_after(mese, "phase");
+  ASSERT_EQ(mese_phase.size(), 1u) << j;
+  EXPECT_NEAR(mese_phase[0], 1.0, 0.02);
+  EXPECT_NEAR(numbers_after(mese, "range").at(0),
+              299792458.0 * mese_phase[0] / (4 * std::numbers::pi * 23e6), 1e-9);
 }
 
 TEST(MomentsCommand, CsvAndJsonMixedWithBadLinesLosesNothingGood) {

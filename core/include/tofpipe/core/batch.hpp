@@ -25,6 +25,7 @@
 
 #include "tofpipe/core/baselines.hpp"
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/status.hpp"
 #include "tofpipe/core/toeplitz.hpp"
@@ -142,6 +143,7 @@ class BatchSolver {
   TwoDiracParams<float> two_dirac_params_;
   PisarenkoOptions<float> pisarenko_options_;
   float meters_per_radian_ = 0;  // c / (4π f) [m/rad]
+  MeseRangeOptions mese_range_options_;
 };
 
 }  // namespace tofpipe::core
