@@ -9,6 +9,7 @@
 
 #include "process_helpers.hpp"
 #include "tofpipe/runtime/exit_code.hpp"
+#include "tofpipe/transport/roudi.hpp"
 
 namespace tofpipe::testing {
 namespace {
@@ -147,6 +148,28 @@ TEST_F(LaunchErrors, EveryCheckedInLaunchFileValidates) {
     ++checked;
   }
   EXPECT_GE(checked, 2);  // demo.yaml, two_talkers.yaml at least
+}
+
+TEST_F(LaunchErrors, WithoutRoudiCommandsAndNodesFailWithin2sWithExitCode3) {
+  if (transport::roudi_running()) GTEST_SKIP() << "a RouDi is running on this host";
+  using namespace std::chrono_literals;
+  const std::vector<std::vector<std::string>> commands{
+      {tofpipe_binary(), "topic", "list"},
+      {tofpipe_binary(), "topic", "hz", "/demo/moments", "-d", "1"},
+      {tofpipe_binary(), "topic", "echo", "/demo/moments", "-n", "1"},
+      {tofpipe_binary(), "node", "list"},
+      {std::string(TOFPIPE_BINARY_DIR) + "/bin/tofpipe_node_test_talker"},
+      {std::string(TOFPIPE_BINARY_DIR) + "/bin/tofpipe_node_test_listener"}};
+  for (const auto& argv : commands) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto run = launcher::run_and_capture(argv, {}, 10s);
+    const auto took = std::chrono::steady_clock::now() - start;
+    // Another test run on this host may start a RouDi meanwhile: then this check cannot run.
+    if (transport::roudi_running()) GTEST_SKIP() << "a RouDi started while the test ran";
+    EXPECT_EQ(run.exit_code, runtime::kExitUnavailable) << argv[0] << " " << run.output;
+    EXPECT_CONTAINS(run.output, "iox-roudi is not running");
+    EXPECT_LT(took, 2s) << argv[0];
+  }
 }
 
 TEST_F(LaunchErrors, EverySubcommandHasHelp) {
