@@ -11,6 +11,7 @@
 // 10·10⁶ px/s; density evaluation m=8 ≥ 1·10⁹ samples/s.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -127,7 +128,10 @@ double naive_ns_per_pixel(int m) {
   auto it = cache.find(m);
   if (it != cache.end()) return it->second;
   const BatchSolver naive(params_for(Method::naive, m));
-  const double ns = measure_ns_per_pixel(naive, realistic_tile(m), 0.2);
+  // Best of three short runs: the first one also pays for warming caches and clocks.
+  double ns = measure_ns_per_pixel(naive, realistic_tile(m), 0.1);
+  for (int run = 0; run < 2; ++run)
+    ns = std::min(ns, measure_ns_per_pixel(naive, realistic_tile(m), 0.1));
   cache[m] = ns;
   return ns;
 }

@@ -265,9 +265,14 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
     return r;
   }
   // Sec. 4.3 / 6: bias so that λ_min ≥ ε·b₀ (repairs indefinite B and makes Eq. 2 applicable).
+  // bias() changes b only when λ_min(B) < ε; B − ε·I positive definite (one Levinson run,
+  // Prop. 1) proves λ_min > ε, which skips its eigen solve for most pixels.
   bool biased = false;
-  if (params_.apply_bias)
-    biased = bias<float>(work, params_.relative_bias, params_.bias_mode).changed;
+  if (params_.apply_bias) {
+    const float epsilon = params_.relative_bias * work[0].real();
+    if (!levinson_shifted<float>(work, epsilon).positive_definite)
+      biased = bias<float>(work, params_.relative_bias, params_.bias_mode).changed;
+  }
   const MeseModel<float> model = mese_prepare<float>(work);
   // MESE gives a density, not return weights: amplitude is the total light b₀ (after biasing);
   // direct/indirect are left 0 (use pisarenko or adaptive for the Sec. 5.1 separation).
