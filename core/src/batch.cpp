@@ -1,10 +1,12 @@
 // Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
 #include "tofpipe/core/batch.hpp"
 
+#include "tofpipe/core/error_bounds.hpp"
 #include "tofpipe/core/mese.hpp"
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_range.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -76,6 +78,9 @@ void BatchSolver::prepare(const BatchParams& params) {
     fail("min_amplitude must be >= 0, got " + str(params.min_amplitude));
   if (!(params.relative_threshold >= 0.0f && params.relative_threshold < 1.0f))
     fail("relative_threshold must be in [0, 1), got " + str(params.relative_threshold));
+  if (params.compute_confidence &&
+      !(params.confidence_poisson_r > 0.0f && params.confidence_poisson_r < 1.0f))
+    fail("confidence_poisson_r must be in (0, 1), got " + str(params.confidence_poisson_r));
   if (!(params.relative_bias > 0.0f && params.relative_bias < 1.0f))
     fail("relative_bias (ε / b0) must be in (0, 1), got " + str(params.relative_bias));
 
@@ -118,14 +123,11 @@ void BatchSolver::prepare(const BatchParams& params) {
                            .min_amplitude = params.min_amplitude};
       break;
     case Method::pisarenko:
-      pisarenko_options_ = PisarenkoOptions<float>{};
-      pisarenko_options_.no_signal_level = params.min_amplitude;
-      break;
     case Method::mese:
     case Method::adaptive:
       if (!(params.relative_threshold > 0.0f))
         fail(std::string(to_string(params.method)) +
-             ": relative_threshold must be in (0, 1) for the MESE peak search, got " +
+             ": relative_threshold must be in (0, 1) for the return / peak search, got " +
              str(params.relative_threshold));
       if (params.method == Method::adaptive &&
           (!(params.noise_sigma >= 0.0) || !std::isfinite(params.noise_sigma)))
@@ -138,6 +140,8 @@ void BatchSolver::prepare(const BatchParams& params) {
   meters_per_radian_ = float(phase_to_range(1.0, params.base_frequency_hz));
   mese_range_options_ = {.relative_threshold = params.relative_threshold,
                          .base_frequency_hz = params.base_frequency_hz};
+  pisarenko_range_options_ = {.relative_threshold = params.relative_threshold,
+                              .base_frequency_hz = params.base_frequency_hz};
   prepared_ = true;
 }
 
@@ -213,6 +217,10 @@ PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const no
       result = solve_adaptive(b);
       break;
   }
+  if (params_.compute_confidence && result.returns > 0 &&
+      (result.status == PixelStatus::ok || result.status == PixelStatus::biased ||
+       result.status == PixelStatus::merged_returns))
+    result.confidence = confidence_at(b, result.range / meters_per_radian_);
   // Last guard of the house rule: nothing non-finite leaves the core.
   result.range = finite_or_zero(result.range);
   result.amplitude = finite_or_zero(result.amplitude);
@@ -303,32 +311,43 @@ PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>> b) cons
 }
 
 PixelResult BatchSolver::first_return_of(const PisarenkoResult<float>& fit) const noexcept {
-  // Sec. 5.1: direct = first return whose weight is above the relative threshold; indirect =
-  // the sum of the other weights. Phases are ascending in [0, 2π).
+  // Sec. 5.1 (B's pisarenko_range): direct = first return whose weight is above the relative
+  // threshold, indirect = the sum of the other weights.
+  const PisarenkoRange<float> first = pisarenko_range<float>(fit, pisarenko_range_options_);
   PixelResult r;
-  r.status = fit.status;
-  float strongest = 0, total = 0;
-  for (int k = 0; k < fit.count; ++k) {
-    strongest = std::max(strongest, fit.weight[k]);
-    total += fit.weight[k];
-  }
-  int first = -1, above = 0;
-  for (int k = 0; k < fit.count; ++k) {
-    if (fit.weight[k] >= params_.relative_threshold * strongest && fit.weight[k] > 0.0f) {
-      if (first < 0) first = k;
-      ++above;
-    }
-  }
-  if (first < 0) {
-    if (r.status == PixelStatus::ok) r.status = PixelStatus::no_return;
-    return r;
-  }
-  r.range = fit.phase[first] * meters_per_radian_;
-  r.amplitude = fit.weight[first];
-  r.direct = fit.weight[first];
-  r.indirect = std::max(0.0f, total - fit.weight[first]);
+  r.status = first.status;
+  if (first.direct_index < 0) return r;
+  r.range = first.range_m;
+  r.amplitude = first.direct;
+  r.direct = first.direct;
+  r.indirect = first.indirect;
+  int above = 0;  // returns at or above the threshold (the ones a consumer would draw)
+  float strongest = 0;
+  for (int k = 0; k < fit.count; ++k) strongest = std::max(strongest, fit.weight[k]);
+  for (int k = 0; k < fit.count; ++k)
+    above += fit.weight[k] > 0.0f && fit.weight[k] >= params_.relative_threshold * strongest;
   r.returns = static_cast<std::uint8_t>(above);
   return r;
+}
+
+float BatchSolver::confidence_at(std::span<const Complex<float>> b,
+                                 float phase_rad) const noexcept {
+  // Sec. 5.2: every non-negative h with these moments has its Poisson-smoothed density at the
+  // reported phase inside [lower, upper]; lower/upper → 1 when the data pins it down (sparse
+  // truth), → (1−r)²/(1+r)² when it allows anything. Bounds need B positive definite, so they are
+  // taken on the biased moments (λ_min ≥ ε·b₀).
+  std::array<Complex<float>, kMaxSize> moments{};
+  std::copy(b.begin(), b.end(), moments.begin());
+  const std::span<Complex<float>> work(moments.data(), b.size());
+  if (!(work[0].real() > 0.0f)) return 0.0f;
+  if (!levinson_shifted<float>(work, params_.relative_bias * work[0].real()).positive_definite)
+    bias<float>(work, params_.relative_bias, params_.bias_mode);
+  const SmoothedBoundsModel<float> model =
+      smoothed_bounds_prepare<float>(work, params_.confidence_poisson_r);
+  if (model.status != PixelStatus::ok) return 0.0f;
+  const SmoothedBounds<float> bounds = smoothed_bounds<float>(model, phase_rad);
+  if (!(bounds.upper > 0.0f) || !(bounds.lower >= 0.0f)) return 0.0f;
+  return std::clamp(bounds.lower / bounds.upper, 0.0f, 1.0f);
 }
 
 PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const noexcept {

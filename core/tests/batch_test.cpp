@@ -310,6 +310,37 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
   EXPECT_GT(counts[static_cast<int>(SceneModel::diffuse)], 80);
 }
 
+TEST(Batch, ConfidenceFromSmoothedDensityBounds) {
+  // Sec. 5.2: a sharp return leaves the smoothed density at the range nearly determined
+  // (lower/upper → 1); a uniform part or a diffuse response widens the band.
+  const auto moments = [](double uniform, double width) {
+    std::vector<Cf> b(5);
+    for (int j = 0; j <= 4; ++j)
+      b[j] = Cf(std::polar(std::exp(-0.5 * width * width * j * j), 2.0 * j));
+    b[0] += float(uniform);
+    return b;
+  };
+  for (Method method : {Method::mese, Method::pisarenko, Method::naive}) {
+    BatchParams params = params_for(method, 4);
+    params.compute_confidence = true;
+    const BatchSolver solver(params);
+    const float sharp = solver.solve_pixel(moments(0.0, 0.0)).confidence;
+    const float with_uniform = solver.solve_pixel(moments(1.0, 0.0)).confidence;
+    const float diffuse = solver.solve_pixel(moments(0.0, 1.0)).confidence;
+    EXPECT_GT(sharp, 0.9f) << to_string(method);
+    EXPECT_LT(with_uniform, 0.5f * sharp) << to_string(method);
+    EXPECT_LT(diffuse, 0.2f) << to_string(method);
+    EXPECT_GT(diffuse, 0.0f) << to_string(method);
+  }
+  // Off by default.
+  EXPECT_EQ(BatchSolver(params_for(Method::mese, 4)).solve_pixel(moments(0.0, 0.0)).confidence,
+            0.0f);
+  BatchParams bad = params_for(Method::mese, 4);
+  bad.compute_confidence = true;
+  bad.confidence_poisson_r = 1.0f;
+  EXPECT_THROW(BatchSolver{bad}, std::invalid_argument);
+}
+
 TEST(Batch, BadParametersFailAtPrepare) {
   const auto rejects = [](BatchParams p) {
     EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
@@ -377,6 +408,8 @@ TEST(Batch, GarbageInputNeverProducesNaN) {
     configs.push_back(params_for(Method::mese, m));
     configs.push_back(params_for(Method::adaptive, m));
   }
+  for (auto& c : configs)
+    if (c.method == Method::mese || c.method == Method::pisarenko) c.compute_confidence = true;
   configs.erase(configs.begin() + 2);  // two_dirac at m = 3 is invalid
   std::mt19937 rng(17);
   std::uniform_real_distribution<float> any(-1.0f, 1.0f);

@@ -12,7 +12,7 @@
 //   direct           weight of the direct (first) return (Sec. 5.1); naive/two_frequency: =
 //   amplitude indirect         sum of the other returns' weights (naive/two_frequency: 0, not
 //   separable) returns          number of returns found (MESE: number of peaks above the threshold)
-//   confidence       ∈ [0, 1] where the method has one (see Method), else 0 ("not computed")
+//   confidence       ∈ [0, 1] from the Sec. 5.2 bounds when compute_confidence, else 0
 //   status           PixelStatus as uint8
 #pragma once
 
@@ -27,13 +27,14 @@
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_range.hpp"
 #include "tofpipe/core/status.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 
 enum class Method : std::uint8_t {
-  naive,          ///< arg b_1 at the base frequency (seed 002 Eq. 4); confidence: not computed
+  naive,          ///< arg b_1 at the base frequency (seed 002 Eq. 4)
   two_frequency,  ///< unwrapping of two harmonics (or two configured frequencies)
   two_dirac,      ///< closed-form two-Dirac fit from b_1..b_4 (needs m ≥ 4)
   mese,           ///< first local maximum of the MESE above the threshold (Sec. 5.3)
@@ -89,6 +90,13 @@ struct BatchParams {
   double noise_sigma = 1e-2;
   double ambiguity_margin_chi2 = 9.0;
 
+  /// Confidence (Sec. 5.2, B's Karlsson–Georgiou bounds; every method): lower/upper of the sharp
+  /// bounds on the Poisson-smoothed density (kernel P_r) at the reported range, on the biased
+  /// moments. 1: the moments pin the density there down; (1−r)²/(1+r)²: anything goes. Off by
+  /// default (O(m³) per pixel); when off, or for pixels without a return, confidence is 0.
+  bool compute_confidence = false;
+  float confidence_poisson_r = 0.9f;
+
   // two_dirac
   float singular_tolerance = 1e-4f;
   float min_separation_rad = 0.05f;
@@ -136,6 +144,7 @@ class BatchSolver {
   PixelResult solve_pisarenko(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_adaptive(std::span<const Complex<float>> b) const noexcept;
   PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
+  float confidence_at(std::span<const Complex<float>> b, float phase_rad) const noexcept;
 
   BatchParams params_;
   bool prepared_ = false;
@@ -144,6 +153,7 @@ class BatchSolver {
   PisarenkoOptions<float> pisarenko_options_;
   float meters_per_radian_ = 0;  // c / (4π f) [m/rad]
   MeseRangeOptions mese_range_options_;
+  PisarenkoRangeOptions pisarenko_range_options_;
 };
 
 }  // namespace tofpipe::core
