@@ -2,7 +2,9 @@
 #include "tofpipe/core/mese_range.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "tofpipe/core/polynomial.hpp"
@@ -248,11 +250,15 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
   const auto& grid = fast_grid<T>();
   const T* cos_t = grid.cos_table[m - 1].data();
   const T* sin_t = grid.sin_table[m - 1].data();
-  std::array<T, FastGrid<T>::kMaxGrid> d{};
-  std::array<T, FastGrid<T>::kMaxGrid> d1{};  // D'(φ_g)
+  // Samples with one cyclic guard cell on each side (index g + 1 holds φ_g), so the neighbour
+  // tests need no modulo.
+  std::array<T, FastGrid<T>::kMaxGrid + 2> d;
+  std::array<T, FastGrid<T>::kMaxGrid + 2> d1;  // D'(φ_g)
+  T* dg = d.data() + 1;
+  T* d1g = d1.data() + 1;
   for (int g = 0; g < g_count; ++g) {
-    d[g] = model.cos_coeff[0];
-    d1[g] = 0;
+    dg[g] = model.cos_coeff[0];
+    d1g[g] = 0;
   }
   for (int l = 1; l <= m; ++l) {
     const T c = model.cos_coeff[l];
@@ -262,52 +268,72 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
     const T* cr = cos_t + (l - 1) * g_count;
     const T* sr = sin_t + (l - 1) * g_count;
     for (int g = 0; g < g_count; ++g) {
-      d[g] += c * cr[g] + s * sr[g];
-      d1[g] += ls * cr[g] - lc * sr[g];
+      dg[g] += c * cr[g] + s * sr[g];
+      d1g[g] += ls * cr[g] - lc * sr[g];
     }
+  }
+  dg[-1] = dg[g_count - 1];
+  dg[g_count] = dg[0];
+  d1g[-1] = d1g[g_count - 1];
+  d1g[g_count] = d1g[0];
+  // Candidate cells as bit masks (branch-free scan; candidates are few).
+  constexpr int kWords = (FastGrid<T>::kMaxGrid + 63) / 64;
+  std::array<std::uint64_t, kWords> candidates{};
+  for (int g = 0; g < g_count; ++g) {
+    const bool minimum = (dg[g] < dg[g - 1]) & (dg[g] <= dg[g + 1]);
+    const bool rising = (d1g[g] < 0) & (d1g[g] >= d1g[g - 1]) & (d1g[g] >= d1g[g + 1]);
+    const bool falling = (d1g[g] > 0) & (d1g[g] <= d1g[g - 1]) & (d1g[g] <= d1g[g + 1]);
+    candidates[g >> 6] |= static_cast<std::uint64_t>(minimum | rising | falling) << (g & 63);
   }
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
   std::array<T, 3 * kMaxOrder> phases{};
   std::array<T, 3 * kMaxOrder> densities{};
   int count = 0;
-  for (int g = 0; g < g_count && count < 2 * kMaxOrder; ++g) {
-    const int gl = (g + g_count - 1) % g_count;
-    const int gr = (g + 1) % g_count;
-    const T centre = static_cast<T>(g) * spacing;
-    const T base_r = cos_t[g];  // row l = 1: cos φ_g, sin φ_g
-    const T base_i = sin_t[g];
-    T delta;
-    if (d[g] < d[gl] && d[g] <= d[gr]) {
-      // A sampled minimum: parabola through the three samples, then bracketed Newton on D'.
-      const T curvature = d[gl] - 2 * d[g] + d[gr];
-      T start = 0;
-      if (curvature > 0) start = spacing * T(0.5) * (d[gl] - d[gr]) / curvature;
-      delta =
-          bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16, densities[count]);
-    } else {
-      // A shoulder: D' keeps its sign on the grid but its extremum approaches 0, so a minimum and
-      // a maximum of D may hide inside one cell. Check D' at the parabola vertex of the samples.
-      const bool rising_to_zero = d1[g] < 0 && d1[g] >= d1[gl] && d1[g] >= d1[gr];
-      const bool falling_to_zero = d1[g] > 0 && d1[g] <= d1[gl] && d1[g] <= d1[gr];
-      if (!rising_to_zero && !falling_to_zero) continue;
-      const T curvature = d1[gl] - 2 * d1[g] + d1[gr];
-      if (curvature == 0) continue;
-      const T vertex = spacing * T(0.5) * (d1[gl] - d1[gr]) / curvature;
-      if (!(std::abs(vertex) <= spacing)) continue;
-      T ur, ui, dv, dv1, dv2;
-      unit_near(base_r, base_i, vertex, ur, ui);
-      derivatives_at_unit(model, ur, ui, dv, dv1, dv2);
-      if (rising_to_zero && dv1 > 0) {  // D' − → + left of the vertex: a minimum of D
-        delta = bracketed_minimum(model, base_r, base_i, T(0.5) * (vertex - spacing), -spacing,
-                                  vertex, 16, densities[count]);
-      } else if (falling_to_zero && dv1 < 0) {  // D' + → − → +: the minimum is right of it
-        delta = bracketed_minimum(model, base_r, base_i, T(0.5) * (vertex + spacing), vertex,
-                                  spacing, 16, densities[count]);
+  for (int word = 0; word < kWords; ++word) {
+    std::uint64_t bits = candidates[word];
+    while (bits != 0 && count < 2 * kMaxOrder) {
+      const int g = word * 64 + std::countr_zero(bits);
+      bits &= bits - 1;
+      const int gl = g - 1;
+      const int gr = g + 1;
+      const auto& dd = dg;
+      const auto& dd1 = d1g;
+      const T centre = static_cast<T>(g) * spacing;
+      const T base_r = cos_t[g];  // row l = 1: cos φ_g, sin φ_g
+      const T base_i = sin_t[g];
+      T delta;
+      if (dd[g] < dd[gl] && dd[g] <= dd[gr]) {
+        // A sampled minimum: parabola through the three samples, then bracketed Newton on D'.
+        const T curvature = dd[gl] - 2 * dd[g] + dd[gr];
+        T start = 0;
+        if (curvature > 0) start = spacing * T(0.5) * (dd[gl] - dd[gr]) / curvature;
+        delta = bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16,
+                                  densities[count]);
       } else {
-        continue;
+        // A shoulder: D' keeps its sign on the grid but its extremum approaches 0, so a minimum and
+        // a maximum of D may hide inside one cell. Check D' at the parabola vertex of the samples.
+        const bool rising_to_zero = dd1[g] < 0 && dd1[g] >= dd1[gl] && dd1[g] >= dd1[gr];
+        const bool falling_to_zero = dd1[g] > 0 && dd1[g] <= dd1[gl] && dd1[g] <= dd1[gr];
+        if (!rising_to_zero && !falling_to_zero) continue;
+        const T curvature = dd1[gl] - 2 * dd1[g] + dd1[gr];
+        if (curvature == 0) continue;
+        const T vertex = spacing * T(0.5) * (dd1[gl] - dd1[gr]) / curvature;
+        if (!(std::abs(vertex) <= spacing)) continue;
+        T ur, ui, dv, dv1, dv2;
+        unit_near(base_r, base_i, vertex, ur, ui);
+        derivatives_at_unit(model, ur, ui, dv, dv1, dv2);
+        if (rising_to_zero && dv1 > 0) {  // D' − → + left of the vertex: a minimum of D
+          delta = bracketed_minimum(model, base_r, base_i, T(0.5) * (vertex - spacing), -spacing,
+                                    vertex, 16, densities[count]);
+        } else if (falling_to_zero && dv1 < 0) {  // D' + → − → +: the minimum is right of it
+          delta = bracketed_minimum(model, base_r, base_i, T(0.5) * (vertex + spacing), vertex,
+                                    spacing, 16, densities[count]);
+        } else {
+          continue;
+        }
       }
+      phases[count++] = wrap_phase(centre + delta);
     }
-    phases[count++] = wrap_phase(centre + delta);
   }
   choose(model, options, count, phases, densities, result);
   return result;
