@@ -140,6 +140,58 @@ std::string ParameterSet::declare_string(std::string_view name, std::string_view
   return value;
 }
 
+std::vector<double> ParameterSet::declare_number_list(
+    std::string_view name, const std::vector<double>& default_value, std::string_view unit,
+    double min_value, double max_value, std::string_view description, std::size_t min_count,
+    std::size_t max_count, bool integral) {
+  const RawParameter* raw = begin_declaration(name);
+  std::vector<double> values = default_value;
+  const std::string unit_suffix = unit.empty() ? "" : fmt::format(" {}", unit);
+  if (raw != nullptr) {
+    values.clear();
+    std::string text = trim(raw->text);
+    if (text.size() >= 2 && text.front() == '[' && text.back() == ']') {
+      text = text.substr(1, text.size() - 2);
+    }
+    std::size_t index = 0;
+    std::string_view rest = text;
+    while (!trim(rest).empty()) {
+      const auto comma = rest.find(',');
+      const std::string element = trim(rest.substr(0, comma));
+      ++index;
+      double value = 0.0;
+      std::int64_t integer = 0;
+      if (integral) {
+        if (!parse_integer(element, integer)) {
+          fail(*raw, name, fmt::format("element {} '{}' is not an integer", index, element));
+        }
+        value = static_cast<double>(integer);
+      } else if (!parse_real(element, value)) {
+        fail(*raw, name, fmt::format("element {} '{}' is not a finite number", index, element));
+      }
+      if (value < min_value || value > max_value) {
+        fail(*raw, name,
+             fmt::format("element {} '{}' is out of range [{}, {}]{}", index, element, min_value,
+                         max_value, unit_suffix));
+      }
+      values.push_back(value);
+      if (comma == std::string_view::npos) break;
+      rest.remove_prefix(comma + 1);
+    }
+    if (values.size() < min_count || values.size() > max_count) {
+      fail(*raw, name,
+           fmt::format("has {} elements; it needs {}..{}", values.size(), min_count, max_count));
+    }
+  }
+  declarations_.push_back(
+      {std::string(name), integral ? "int list" : "double list",
+       fmt::format("[{}]", fmt::join(default_value, ", ")),
+       fmt::format("[{}]", fmt::join(values, ", ")), std::string(unit),
+       fmt::format("[{}, {}] x {}..{}", min_value, max_value, min_count, max_count),
+       std::string(description), raw != nullptr});
+  return values;
+}
+
 void ParameterSet::seal() {
   if (sealed_) return;
   sealed_ = true;

@@ -105,6 +105,36 @@ TEST(Parameters, DeclaringAfterSealOrTwiceIsAProgrammingError) {
   EXPECT_THROW(p.declare<int>("b", 1, "", 0, 2, ""), std::logic_error);
 }
 
+TEST(Parameters, ListsOfNumbers) {
+  ParameterSet p = make({{"frequencies_hz", "[20e6, 40e6 ,60e6]"}, {"ids", "3"}});
+  EXPECT_EQ(p.declare_list<double>("frequencies_hz", {20e6}, "Hz", 1e3, 1e9, "f"),
+            (std::vector<double>{20e6, 40e6, 60e6}));
+  EXPECT_EQ(p.declare_list<int>("ids", {0, 1}, "", 0, 3, "ids"), (std::vector<int>{3}));
+  EXPECT_EQ(p.declare_list<int>("unset", {0, 1}, "", 0, 3, "ids"), (std::vector<int>{0, 1}));
+  EXPECT_NO_THROW(p.seal());
+  EXPECT_EQ(error_of([] {
+              make({{"f", "[1e6, x]"}}).declare_list<double>("f", {1.0}, "Hz", 0, 1e9, "");
+            }),
+            "launch/demo.yaml:10: node 'talker': parameter 'f' = '[1e6, x]' element 2 'x' is not "
+            "a finite number");
+  EXPECT_NE(error_of([] {
+              make({{"f", "[1, 2e9]"}}).declare_list<double>("f", {1.0}, "Hz", 0, 1e9, "");
+            }).find("element 2 '2e9' is out of range [0, 1000000000] Hz"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              make({{"f", "[1.5]"}}).declare_list<int>("f", {1}, "", 0, 9, "");
+            }).find("element 1 '1.5' is not an integer"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              make({{"f", "[]"}}).declare_list<int>("f", {1}, "", 0, 9, "", 1, 4);
+            }).find("has 0 elements; it needs 1..4"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              make({{"f", "[1,2,3]"}}).declare_list<int>("f", {1}, "", 0, 9, "", 1, 2);
+            }).find("has 3 elements; it needs 1..2"),
+            std::string::npos);
+}
+
 TEST(Parameters, CommandLineOriginReadsAsCommandLine) {
   std::map<std::string, RawParameter, std::less<>> values{{"x", RawParameter{"7", Origin{}}}};
   ParameterSet p("n", Origin{}, values);

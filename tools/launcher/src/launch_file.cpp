@@ -198,12 +198,34 @@ NodeSpec parse_node(const FileScope& scope, const YAML::Node& entry) {
     require_map(scope, params, "params");
     for (const auto& item : params) {
       const auto key = item.first.as<std::string>();
-      if (!item.second.IsScalar()) {
+      std::string text;
+      if (item.second.IsSequence()) {
+        // A list of scalars travels as its flow text "[a, b, c]" (ParameterSet::declare_list).
+        std::vector<std::string> elements;
+        for (auto it = item.second.begin(); it != item.second.end(); ++it) {
+          const YAML::Node element = *it;
+          if (!element.IsScalar()) {
+            fail(scope, element,
+                 fmt::format("{}: parameter '{}': list elements must be scalars", node_label, key));
+          }
+          std::string value = scalar(scope, element, fmt::format("params.{}", key));
+          if (value.find_first_of(",[]") != std::string::npos) {
+            fail(
+                scope, element,
+                fmt::format("{}: parameter '{}': list element '{}' may not contain ',', '[' or ']'",
+                            node_label, key, value));
+          }
+          elements.push_back(std::move(value));
+        }
+        text = fmt::format("[{}]", fmt::join(elements, ", "));
+      } else if (item.second.IsScalar()) {
+        text = scalar(scope, item.second, fmt::format("params.{}", key));
+      } else {
         fail(scope, item.second,
-             fmt::format("{}: parameter '{}' must be a scalar value", node_label, key));
+             fmt::format("{}: parameter '{}' must be a scalar or a list of scalars", node_label,
+                         key));
       }
-      spec.params[key] = runtime::RawParameter{
-          scalar(scope, item.second, fmt::format("params.{}", key)), origin_of(scope, item.second)};
+      spec.params[key] = runtime::RawParameter{text, origin_of(scope, item.second)};
     }
   }
   spec.remap = scalar_map(scope, entry["remap"], "remap");

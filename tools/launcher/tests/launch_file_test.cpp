@@ -110,8 +110,10 @@ TEST_F(LaunchFileTest, BadFieldValuesNameTheField) {
                   "t.yaml:2:5: node has no 'type'");
   EXPECT_CONTAINS(error_of(write("n.yaml", "nodes:\n  - type: a\n    name: my-node\n")),
                   "n.yaml:3:11: node name 'my-node' must be");
-  EXPECT_CONTAINS(error_of(write("p.yaml", "nodes:\n  - type: a\n    params: {x: [1, 2]}\n")),
-                  "p.yaml:3:17: node 'a': parameter 'x' must be a scalar");
+  EXPECT_CONTAINS(error_of(write("p.yaml", "nodes:\n  - type: a\n    params: {x: {y: 1}}\n")),
+                  "p.yaml:3:17: node 'a': parameter 'x' must be a scalar or a list of scalars");
+  EXPECT_CONTAINS(error_of(write("l.yaml", "nodes:\n  - type: a\n    params: {x: [1, [2]]}\n")),
+                  "l.yaml:3:21: node 'a': parameter 'x': list elements must be scalars");
   EXPECT_CONTAINS(
       error_of(write("remap.yaml", "nodes:\n  - type: a\n    remap: {m: 'bad topic'}\n")),
       "not a valid topic name");
@@ -139,13 +141,15 @@ TEST_F(LaunchFileTest, ArgumentsDefaultsOverridesAndEnv) {
 nodes:
   - name: talker
     type: test_talker
-    params: {rate_hz: $(arg rate_hz), label: "$(arg camera)-x", dir: $(dirname)}
+    params: {rate_hz: $(arg rate_hz), label: "$(arg camera)-x", dir: $(dirname),
+             frequencies_hz: [20e6, $(arg rate_hz)]}
     remap: {moments: $(arg prefix)$(arg topic)}
 )");
   LaunchDescription d = load_launch_file(path, {});
   EXPECT_EQ(d.nodes[0].params.at("rate_hz").text, "30");
   EXPECT_EQ(d.nodes[0].params.at("label").text, "cam7-x");
   EXPECT_EQ(d.nodes[0].params.at("dir").text, fs::canonical(dir_).string());
+  EXPECT_EQ(d.nodes[0].params.at("frequencies_hz").text, "[20e6, 30]");
   EXPECT_EQ(d.nodes[0].remap.at("moments"), "/fallback/demo/moments");
   d = load_launch_file(path, parse_argument_overrides({"rate_hz:=60", "topic:=/x"}));
   EXPECT_EQ(d.nodes[0].params.at("rate_hz").text, "60");

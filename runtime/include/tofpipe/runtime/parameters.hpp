@@ -64,6 +64,21 @@ class ParameterSet {
                              std::string_view description,
                              const std::vector<std::string>& choices = {});
 
+  /// A list of numbers, each in [min_value, max_value], with min_count..max_count elements. The
+  /// launch file gives a YAML list (`frequencies_hz: [20e6, 40e6]`; `-p f:=[1,2]` by hand) or a
+  /// single number (a one-element list).
+  template <class T>
+  requires(std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) std::vector<T> declare_list(
+      std::string_view name, const std::vector<T>& default_value, std::string_view unit,
+      T min_value, T max_value, std::string_view description, std::size_t min_count = 1,
+      std::size_t max_count = 64) {
+    std::vector<double> defaults(default_value.begin(), default_value.end());
+    const std::vector<double> values = declare_number_list(
+        name, defaults, unit, static_cast<double>(min_value), static_cast<double>(max_value),
+        description, min_count, max_count, std::is_integral_v<T>);
+    return std::vector<T>(values.begin(), values.end());
+  }
+
   /// Ends the declarations: any given-but-undeclared parameter throws ConfigError (listing the
   /// declared ones). Declaring after sealing is a programming error and throws std::logic_error.
   void seal();
@@ -78,6 +93,11 @@ class ParameterSet {
                                std::int64_t max_value, std::string_view description);
   double declare_real(std::string_view name, double default_value, std::string_view unit,
                       double min_value, double max_value, std::string_view description);
+  std::vector<double> declare_number_list(std::string_view name,
+                                          const std::vector<double>& default_value,
+                                          std::string_view unit, double min_value, double max_value,
+                                          std::string_view description, std::size_t min_count,
+                                          std::size_t max_count, bool integral);
   const RawParameter* begin_declaration(std::string_view name);
   [[noreturn]] void fail(const RawParameter& raw, std::string_view name,
                          const std::string& what) const;
