@@ -22,6 +22,7 @@
 #include "tofpipe/core/mese.hpp"
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_range.hpp"
 #include "tofpipe/core/status.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
@@ -395,7 +396,12 @@ std::string solve_record(const MomentRecord& r, const MomentsOptions& options,
         << ",\"range\":" << number(core::phase_to_range(pis.phase[k], r.frequency_hz))
         << ",\"weight\":" << number(pis.weight[k]) << "}";
   }
-  out << "]}";
+  out << "]";
+  // Range = first return above the threshold; direct/indirect separation (Sec. 5.1).
+  const auto first = core::pisarenko_range<double>(
+      pis, {.relative_threshold = options.relative_threshold, .base_frequency_hz = r.frequency_hz});
+  out << ",\"range\":" << number(first.range_m) << ",\"direct\":" << number(first.direct)
+      << ",\"indirect\":" << number(first.indirect) << "}";
 
   // MESE on the (optionally biased) moments.
   std::vector<Complex<double>> biased(r.b);

@@ -90,6 +90,10 @@ TEST(MomentsCommand, JsonLineGivesValidityLambdaAndPisarenkoReturns) {
   ASSERT_EQ(weights.size(), 2u);
   EXPECT_NEAR(weights[0], 1.0, 1e-7);
   EXPECT_NEAR(weights[1], 0.5, 1e-7);
+  // Sec. 5.1: direct = the first return, indirect = the rest.
+  EXPECT_NEAR(numbers_after(pisarenko, "direct").at(0), 1.0, 1e-7);
+  EXPECT_NEAR(numbers_after(pisarenko, "indirect").at(0), 0.5, 1e-7);
+  EXPECT_NEAR(ranges.back(), ranges[0], 1e-9);  // the block's "range" is the first return's
   // MESE of the biased moments (Sec. 4.3, 5.3): its first peak sits at the first return.
   const auto mese = j.substr(j.find("\"mese\":{"));
   const auto mese_phase = numbers_after(mese, "phase");
@@ -200,7 +204,7 @@ TEST(MomentsCommand, KnownAnswerVectors) {
       for (std::string item; std::getline(list, item, ',');) phases.push_back(std::stod(item));
       std::sort(phases.begin(), phases.end());
       const auto pisarenko = got.substr(got.find("\"pisarenko\""));
-      const auto found = numbers_after(pisarenko.substr(0, pisarenko.find("]}")), "phase");
+      const auto found = numbers_after(pisarenko.substr(0, pisarenko.find("],\"range\"")), "phase");
       ASSERT_EQ(found.size(), phases.size()) << want << "\n" << got;
       for (std::size_t k = 0; k < phases.size(); ++k) EXPECT_NEAR(found[k], phases[k], 1e-6);
       ++sparse_checked;
