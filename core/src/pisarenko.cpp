@@ -88,6 +88,23 @@ T wrap_phase(T phase) noexcept {
   return phase;
 }
 
+/// e^{i j φ_k} for j = 0..m, k < count, by repeated multiplication (error ~ j·eps, far cheaper
+/// than (m+1)·count sin/cos pairs).
+template <class T>
+using Powers = std::array<std::array<Complex<T>, kMaxOrder>, kMaxSize>;
+
+template <class T>
+void unit_powers(const std::array<T, kMaxOrder>& phase, int count, int m, Powers<T>& e) noexcept {
+  for (int k = 0; k < count; ++k) {
+    const Complex<T> unit = std::polar(T(1), phase[k]);
+    Complex<T> power(1);
+    for (int j = 0; j <= m; ++j) {
+      e[j][k] = power;
+      power *= unit;
+    }
+  }
+}
+
 /// Weights of Eq. 4 for the given phases, least squares over all m+1 complex equations, with
 /// b0 replaced by b0 − λ. Non-positive (or negligible) weights are removed and the rest re-solved
 /// (a small active-set NNLS). Returns the number of phases kept (compacted in place).
@@ -101,11 +118,13 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
   for (int pass = 0; pass <= kMaxOrder && count > 0; ++pass) {
     Matrix<T> a{};
     std::array<T, kMaxRows> y{};
+    Powers<T> e;
+    unit_powers(phase, count, m, e);
     for (int j = first; j <= m; ++j) {
       const int row = 2 * (j - first);
       for (int k = 0; k < count; ++k) {
-        a[row][k] = std::cos(T(j) * phase[k]);
-        a[row + 1][k] = std::sin(T(j) * phase[k]);
+        a[row][k] = e[j][k].real();
+        a[row + 1][k] = e[j][k].imag();
       }
       y[row] = j == 0 ? b0_sparse : b[j].real();
       y[row + 1] = j == 0 ? T(0) : b[j].imag();
@@ -133,9 +152,11 @@ template <class T>
 T residual_norm2(std::span<const Complex<T>> b, T b0_sparse, const std::array<T, kMaxOrder>& phase,
                  const std::array<T, kMaxOrder>& weight, int count, int first) noexcept {
   T r2 = 0;
+  Powers<T> e;
+  unit_powers(phase, count, static_cast<int>(b.size()) - 1, e);
   for (std::size_t j = static_cast<std::size_t>(first); j < b.size(); ++j) {
     Complex<T> model(0);
-    for (int k = 0; k < count; ++k) model += weight[k] * std::polar(T(1), T(j) * phase[k]);
+    for (int k = 0; k < count; ++k) model += weight[k] * e[j][k];
     const Complex<T> target = j == 0 ? Complex<T>(b0_sparse) : b[j];
     r2 += std::norm(target - model);
   }
@@ -157,11 +178,13 @@ void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>
     if (!(current > T(0))) return;
     Matrix<T> jac{};
     std::array<T, kMaxRows> r{};
+    Powers<T> powers;
+    unit_powers(phase, count, m, powers);
     for (int j = first; j <= m; ++j) {
       const int row = 2 * (j - first);
       Complex<T> model(0);
       for (int k = 0; k < count; ++k) {
-        const Complex<T> e = std::polar(T(1), T(j) * phase[k]);
+        const Complex<T> e = powers[j][k];
         model += weight[k] * e;
         // ∂/∂φ_k (w_k e^{ijφ_k}) = i j w_k e^{ijφ_k};  ∂/∂w_k = e^{ijφ_k}.
         jac[row][k] = -T(j) * weight[k] * e.imag();

@@ -10,7 +10,16 @@
 namespace tofpipe::core {
 namespace {
 
-/// p(z) and p'(z) by Horner, plus the running bound Σ|c_k||z|^k used for the backward error.
+/// a / b without the library's inf/NaN-recovering slow path (b ≠ 0 is checked by the callers).
+template <class T>
+Complex<T> divide(Complex<T> a, Complex<T> b) noexcept {
+  const T inv = T(1) / std::norm(b);
+  return Complex<T>((a.real() * b.real() + a.imag() * b.imag()) * inv,
+                    (a.imag() * b.real() - a.real() * b.imag()) * inv);
+}
+
+/// p(z) and p'(z) by Horner, plus the running bound Σ|c_k||z|^k used for the backward error
+/// (`magnitudes` holds |c_k|, computed once per call).
 template <class T>
 struct Evaluation {
   Complex<T> value;
@@ -19,15 +28,16 @@ struct Evaluation {
 };
 
 template <class T>
-Evaluation<T> evaluate(const Complex<T>* c, int degree, Complex<T> z) noexcept {
+Evaluation<T> evaluate(const Complex<T>* c, const T* magnitudes, int degree,
+                       Complex<T> z) noexcept {
   Complex<T> p = c[degree];
   Complex<T> dp(0);
-  const T az = std::abs(z);
-  T bound = std::abs(c[degree]);
+  const T az = std::sqrt(std::norm(z));
+  T bound = magnitudes[degree];
   for (int k = degree - 1; k >= 0; --k) {
     dp = dp * z + p;
     p = p * z + c[k];
-    bound = bound * az + std::abs(c[k]);
+    bound = bound * az + magnitudes[k];
   }
   return {p, dp, bound};
 }
@@ -62,7 +72,9 @@ int polynomial_roots(std::span<const Complex<T>> coeffs,
   for (int k = 0; k <= n; ++k) c[k] = coeffs[k + zeros_at_origin];
   // Normalise to a monic polynomial: scale-free stopping rule.
   const Complex<T> lead = c[n];
-  for (int k = 0; k <= n; ++k) c[k] /= lead;
+  for (int k = 0; k <= n; ++k) c[k] = divide(c[k], lead);
+  std::array<T, kMaxPolynomialDegree + 1> magnitudes{};
+  for (int k = 0; k <= n; ++k) magnitudes[k] = std::sqrt(std::norm(c[k]));
 
   Complex<T>* z = roots.data();
   if (n == 1) {
@@ -83,11 +95,12 @@ int polynomial_roots(std::span<const Complex<T>> coeffs,
     for (int it = 0; it < kMaxIterations && remaining > 0; ++it) {
       for (int i = 0; i < n; ++i) {
         if (done[i]) continue;
-        const Evaluation<T> e = evaluate(c.data(), n, z[i]);
+        const Evaluation<T> e = evaluate(c.data(), magnitudes.data(), n, z[i]);
         // Backward-error stop: |p(z)| within the rounding of Horner's rule ⇒ z is an exact root
         // of a polynomial whose coefficients differ from ours by O(eps) relative. This also
         // stops clustered/multiple roots, which Aberth only approaches linearly.
-        if (std::abs(e.value) <= T(4) * T(n) * eps * e.magnitude_bound) {
+        const T backward = T(4) * T(n) * eps * e.magnitude_bound;
+        if (std::norm(e.value) <= backward * backward) {
           done[i] = true;
           --remaining;
           continue;
@@ -96,22 +109,22 @@ int polynomial_roots(std::span<const Complex<T>> coeffs,
         for (int j = 0; j < n; ++j) {
           if (j != i) {
             const Complex<T> d = z[i] - z[j];
-            if (d != Complex<T>(0)) repulsion += T(1) / d;
+            if (d != Complex<T>(0)) repulsion += std::conj(d) / std::norm(d);
           }
         }
         Complex<T> step;
         if (e.derivative == Complex<T>(0)) {
           step = Complex<T>(eps * (T(1) + std::abs(z[i])), 0);  // kick off a stationary point
         } else {
-          const Complex<T> newton = e.value / e.derivative;
+          const Complex<T> newton = divide(e.value, e.derivative);
           const Complex<T> denominator = Complex<T>(1) - newton * repulsion;
-          step = denominator == Complex<T>(0) ? newton : newton / denominator;
+          step = denominator == Complex<T>(0) ? newton : divide(newton, denominator);
         }
         z[i] -= step;
         if (!std::isfinite(z[i].real()) || !std::isfinite(z[i].imag())) {
           z[i] = std::polar(T(1), T(i));
         }
-        if (std::abs(step) <= eps * std::abs(z[i])) {
+        if (std::norm(step) <= eps * eps * std::norm(z[i])) {
           done[i] = true;
           --remaining;
         }
@@ -120,10 +133,13 @@ int polynomial_roots(std::span<const Complex<T>> coeffs,
     // Newton polishing on the original (monic) polynomial: keep a step only if it lowers |p|.
     for (int i = 0; i < n; ++i) {
       for (int pass = 0; pass < 2; ++pass) {
-        const Evaluation<T> e = evaluate(c.data(), n, z[i]);
+        const Evaluation<T> e = evaluate(c.data(), magnitudes.data(), n, z[i]);
         if (e.derivative == Complex<T>(0)) break;
-        const Complex<T> candidate = z[i] - e.value / e.derivative;
-        if (!(std::abs(evaluate(c.data(), n, candidate).value) < std::abs(e.value))) break;
+        const Complex<T> candidate = z[i] - divide(e.value, e.derivative);
+        if (!(std::norm(evaluate(c.data(), magnitudes.data(), n, candidate).value) <
+              std::norm(e.value))) {
+          break;
+        }
         z[i] = candidate;
       }
     }
@@ -131,8 +147,9 @@ int polynomial_roots(std::span<const Complex<T>> coeffs,
       // Accept roots whose backward error is within a looser bound (clusters in float).
       for (int i = 0; i < n; ++i) {
         if (done[i]) continue;
-        const Evaluation<T> e = evaluate(c.data(), n, z[i]);
-        if (std::abs(e.value) > T(64) * T(n) * eps * e.magnitude_bound) {
+        const Evaluation<T> e = evaluate(c.data(), magnitudes.data(), n, z[i]);
+        const T loose = T(64) * T(n) * eps * e.magnitude_bound;
+        if (std::norm(e.value) > loose * loose) {
           for (int k = 0; k < zeros_at_origin; ++k) z[n + k] = Complex<T>(0);
           return -1;
         }

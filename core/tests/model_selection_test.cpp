@@ -171,5 +171,27 @@ TEST(ModelSelection, ScaleInvariantFloat) {
   }
 }
 
+// SNR 10: decisions are statistical guesses, but every output stays finite and consistent.
+TEST(ModelSelection, LowSnrStaysBounded) {
+  std::mt19937 rng(35);
+  std::uniform_real_distribution<double> u(0, kTwoPi);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int m = 1 + trial % kMaxOrder;
+    auto b = trial % 2 ? lobe(m, 0.7, u(rng), 0.9, 0.3)
+                       : testing::sparse_moments(m, std::vector<double>{u(rng)},
+                                                 std::vector<double>{1.0});
+    add_noise(b, 0.1, rng);
+    const auto d = decide<float>(b, 0.1);
+    EXPECT_TRUE(std::isfinite(d.lambda_min) && std::isfinite(d.uniform) &&
+                std::isfinite(d.fit_residual2) && std::isfinite(d.noise_floor));
+    EXPECT_GE(d.returns, 0);
+    EXPECT_LE(d.returns, m);
+    EXPECT_EQ(d.returns > 0, d.model == SceneModel::single_return || d.model == SceneModel::sparse);
+    if (d.lambda_min < -d.noise_floor) {
+      EXPECT_EQ(d.status, PixelStatus::invalid_measurement);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace tofpipe::core
