@@ -162,6 +162,52 @@ TEST_F(LaunchGraph, CrashedTalkerIsRestartedAndTheStreamResumes) {
   expect_all_gone(launch.started_pids());
 }
 
+TEST_F(LaunchGraph, SlowListenerDropsAreCountedExactlyAndTheTalkerKeepsItsRate) {
+  // Talker at 50 Hz; the listener needs 40 ms per frame (25 Hz) with a queue of 1, so about half
+  // the frames are dropped. It leaves after 40 frames; its NodeStatus drop count must equal the
+  // sequence numbers it never saw.
+  const std::string path = (dir_ / "slow.yaml").string();
+  std::ofstream(path) << "include:\n"
+                         "  - file: "
+                      << source_path("launch/include/talker.yaml")
+                      << "\n"
+                         "    args: {topic: "
+                      << topic_
+                      << ", rate_hz: 50}\n"
+                         "nodes:\n"
+                         "  - name: listener\n"
+                         "    type: test_listener\n"
+                         "    params: {work_ms: 40, queue_capacity: 1, exit_after_frames: 40}\n"
+                         "    remap: {moments: "
+                      << topic_ << "}\n";
+  BackgroundTofpipe launch({"launch", path, "--no-color"});
+  ASSERT_TRUE(launch.wait_until(
+      [](const std::string& out) { return out.find(" frames in total, ") != std::string::npos; },
+      30s))
+      << launch.output();
+  // The publisher was not slowed down by its slow subscriber.
+  const auto nodes = run_tofpipe({"node", "list"});
+  const auto rates = numbers_between(nodes.output, " ", " Hz  msgs");
+  ASSERT_FALSE(rates.empty()) << nodes.output;
+  EXPECT_NEAR(rates.back(), 50.0, 10.0) << nodes.output;
+  ::kill(launch.pid(), SIGINT);
+  EXPECT_EQ(launch.wait_exit(5s), runtime::kExitOk) << launch.output();
+  const std::string out = launch.output();
+  const auto received = numbers_between(out, "received ", " frames in total, 0 payload errors");
+  const auto first = numbers_between(out, "sequences ", " to ");
+  const auto last = numbers_between(out, " to ", ", ");
+  const auto dropped = numbers_between(out, ", ", " dropped");
+  ASSERT_EQ(received.size(), 1u) << out;
+  ASSERT_EQ(first.size(), 1u) << out;
+  ASSERT_EQ(dropped.size(), 1u) << out;
+  ASSERT_FALSE(last.empty()) << out;
+  EXPECT_EQ(received[0], 40.0);
+  EXPECT_EQ(dropped[0], last.back() - first[0] + 1.0 - received[0]) << out;
+  EXPECT_GT(dropped[0], 10.0) << out;  // about 40 of ~80 published
+  std::printf("slow listener: received %.0f, sequences %.0f..%.0f, dropped %.0f\n", received[0],
+              first[0], last.back(), dropped[0]);
+}
+
 TEST_F(LaunchGraph, KillingTheLauncherLeavesNoOrphans) {
   BackgroundTofpipe launch(
       {"launch", source_path("launch/demo.yaml"), "--no-color", "topic:=" + topic_});

@@ -2,7 +2,10 @@
 // test_talker writes (so a copy, a torn write or a stale chunk shows up as a payload error), and
 // logs the topic's statistics (rate, latency, drops) each status period. Exits cleanly after
 // `exit_after_frames` frames when that is set.
+#include <chrono>
+#include <thread>
 #include "../test_talker/pattern.hpp"
+
 #include "tofpipe/msgs/limits.hpp"
 #include "tofpipe/msgs/moment_frame.hpp"
 #include "tofpipe/runtime/node.hpp"
@@ -40,13 +43,19 @@ int run(tofpipe::runtime::Node& node) {
                                                  "frames queued before the oldest is dropped");
   const auto exit_after = node.declare<std::uint64_t>(
       "exit_after_frames", 0, "frames", 0, 1'000'000'000, "exit(0) after this many (0: never)");
+  const double work_ms = node.declare<double>(
+      "work_ms", 0.0, "ms", 0.0, 1000.0, "simulated processing time per frame (a slow consumer)");
   // ---- setup: topics ----
   auto moments = node.subscribe<MomentFrame>("moments", {.queue_capacity = queue});
 
   std::uint64_t received = 0;
   std::uint64_t payload_errors = 0;
+  std::uint64_t first_sequence = 0;
+  std::uint64_t last_sequence = 0;
+  std::uint64_t status_drops = 0;
   node.on_status([&](const tofpipe::msgs::NodeStatus& status) {
     const auto& t = status.topics[0];
+    status_drops = t.drops;
     node.log().info(
         "received {} frames on {}: {:.1f} Hz, latency p50 {:.3f} ms p99 {:.3f} ms, drops {}, "
         "payload errors {}",
@@ -62,15 +71,23 @@ int run(tofpipe::runtime::Node& node) {
       node.log().info("first frame {}x{} m={} seq {} read in place at {} + {}", sample->width,
                       sample->height, sample->m, sample->header.sequence,
                       where ? where->segment : "<not shared memory>", where ? where->offset : 0);
+      first_sequence = sample->header.sequence;
     }
     ++received;
+    last_sequence = sample->header.sequence;
+    if (work_ms > 0.0) {
+      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(work_ms));
+    }
     if (!payload_matches(sample.get())) {
       ++payload_errors;
       node.set_message("payload mismatch in frame " + std::to_string(sample->header.sequence));
     }
     if (exit_after != 0 && received >= exit_after) tofpipe::runtime::request_shutdown();
   });
-  node.log().info("received {} frames in total, {} payload errors", received, payload_errors);
+  // The last NodeStatus (published by spin's finish) holds the final drop count: with one
+  // talker life, drops = (last - first + 1) - received exactly.
+  node.log().info("received {} frames in total, {} payload errors; sequences {} to {}, {} dropped",
+                  received, payload_errors, first_sequence, last_sequence, status_drops);
   return payload_errors == 0 ? code : tofpipe::runtime::kExitRuntimeFailure;
 }
 
