@@ -126,6 +126,9 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
   hi = newton_upper(at_lo, lo, hi);
   bool hi_evaluated = false;
   Levinson<T> at_hi;
+  // Illinois modification of regula falsi: each time the failing end is retained, its function
+  // value is halved, so the secant cannot creep towards the root from one side only.
+  T hi_weight = T(1);
   // Valid data have λ_min ≥ 0 and sparse data λ_min ≈ 0: the plain recursion (shift 0) is the
   // most informative first probe, far better than the Gershgorin bound.
   if (lo < T(0) && hi > T(0)) {
@@ -157,7 +160,7 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
       // a concave function undershoots its root, so x lands at or below λ_min(B_{j+1}).
       const int j = std::max(at_hi.failed_at, 0);
       const T e_lo = at_lo.prediction_error[j];
-      const T e_hi = at_hi.prediction_error[j];
+      const T e_hi = hi_weight * at_hi.prediction_error[j];
       x = (e_lo - e_hi > T(0)) ? lo + e_lo * (hi - lo) / (e_lo - e_hi) : T(0.5) * (lo + hi);
       // Near a (numerically fuzzy) root the secant lands next to hi and fails again through
       // rounding: stay at least the rounding floor below hi so the next PD point closes the gap.
@@ -172,11 +175,13 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
       at_lo = at_x;
       const T new_hi = newton_upper(at_lo, lo, hi);
       hi_evaluated = hi_evaluated && new_hi >= hi;
+      hi_weight *= T(0.5);
       hi = std::max(new_hi, lo);
     } else {
       hi = x;
       at_hi = at_x;
       hi_evaluated = true;
+      hi_weight = T(1);
     }
     width_history[it % 3] = hi - lo;  // read back three evaluations later
   }
