@@ -136,14 +136,13 @@ double naive_ns_per_pixel(int m) {
   return ns;
 }
 
-void BM_Batch(benchmark::State& state, Method method) {
+void BM_Batch(benchmark::State& state, Method method, bool confidence) {
   const int m = static_cast<int>(state.range(0));
   BatchSolver solver;
   try {
     BatchParams params = params_for(method, m);
-    if (method == Method::two_frequency) {
-      params.noise_sigma = 0.01;
-    }
+    params.noise_sigma = 0.01;  // the tile's noise per component (two_frequency, adaptive)
+    params.compute_confidence = confidence;
     solver.prepare(params);
   } catch (const std::invalid_argument& e) {
     state.SkipWithError(e.what());
@@ -247,8 +246,16 @@ void register_all() {
   for (const auto& [name, method] : methods) {
     auto* b = benchmark::RegisterBenchmark(
         (std::string("BM_Batch/") + name).c_str(),
-        [method = method](benchmark::State& st) { BM_Batch(st, method); });
+        [method = method](benchmark::State& st) { BM_Batch(st, method, false); });
     for (int m : {3, 4, 8}) b->Arg(m);
+  }
+  // With the Sec. 5.2 confidence (bounds on the smoothed density at the range) per pixel.
+  for (const auto& [name, method] : {methods[3], methods[4]}) {
+    benchmark::RegisterBenchmark(
+        (std::string("BM_BatchWithConfidence/") + name).c_str(),
+        [method = method](benchmark::State& st) { BM_Batch(st, method, true); })
+        ->Arg(3)
+        ->Arg(4);
   }
   benchmark::RegisterBenchmark("BM_FourBucketNaive", BM_FourBucketNaive);
   benchmark::RegisterBenchmark("BM_MeseDensity", BM_MeseDensity)
