@@ -310,6 +310,34 @@ TEST(MeseTest, CumulativeIsMonotoneAndMatchesQuadrature) {
   std::printf("H(phi) vs adaptive quadrature: worst error / b0 = %.3g\n", worst);
 }
 
+// Stress cases for the partial fractions: returns closer than the resolution (one merged peak),
+// wide smooth densities and a nearly uniform one (poles clustered near 0).
+TEST(MeseTest, CumulativeRobustForMergedSmoothAndNearlyUniform) {
+  std::vector<std::vector<Cd>> cases;
+  for (double sep : {1e-2, 1e-4})
+    for (int m : {2, 8})
+      cases.push_back(testing::SparseResponse{{2.0, 2.0 + sep}, {1.0, 0.7}, 1e-5}.moments(m));
+  for (double sigma : {0.5, 2.0, 3.0})
+    cases.push_back(testing::gaussian_moments(8, 1.0, 2.0, sigma));
+  cases.push_back({Cd(1, 0), Cd(1e-9, 0), Cd(0, 1e-12), Cd(0, 0), Cd(1e-14, 0)});
+  double worst = 0;
+  for (const auto& b : cases) {
+    const auto cum = mese_cumulative_prepare(b);
+    ASSERT_EQ(cum.status, PixelStatus::ok);
+    const auto model = mese_prepare<double>(b);
+    const double b0 = b[0].real();
+    EXPECT_NEAR(mese_total_mass(cum), b0, 1e-12 * b0);
+    for (double p : {0.5, 1.5, 2.003, 4.0, 6.0}) {
+      const double want = testing::integrate([&](double x) { return mese_density(model, x); }, 0, p,
+                                             {2.0, 2.0001, 2.01}, 1e-13 * b0);
+      const double err = std::abs(mese_cumulative(cum, p) - want) / b0;
+      worst = std::max(worst, err);
+      EXPECT_LE(err, 1e-9) << "m=" << b.size() - 1 << " phi=" << p;
+    }
+  }
+  std::printf("cumulative stress cases: worst error / b0 = %.3g\n", worst);
+}
+
 TEST(MeseTest, CumulativeFrameSumsToB0) {
   std::mt19937_64 rng(23);
   const auto b = testing::random_sparse(rng, 3, 1e-3).moments(5);
