@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "tofpipe/core/polynomial.hpp"
@@ -276,14 +277,23 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
   dg[g_count] = dg[0];
   d1g[-1] = d1g[g_count - 1];
   d1g[g_count] = d1g[0];
-  // Candidate cells as bit masks (branch-free scan; candidates are few).
+  // Candidate cells as one byte each (a loop the compiler vectorizes), packed to bit masks by
+  // 8-byte loads; candidates are few, so the refinement below only visits set bits.
   constexpr int kWords = (FastGrid<T>::kMaxGrid + 63) / 64;
-  std::array<std::uint64_t, kWords> candidates{};
+  alignas(64) std::array<std::uint8_t, kWords * 64> flag{};
   for (int g = 0; g < g_count; ++g) {
     const bool minimum = (dg[g] < dg[g - 1]) & (dg[g] <= dg[g + 1]);
     const bool rising = (d1g[g] < 0) & (d1g[g] >= d1g[g - 1]) & (d1g[g] >= d1g[g + 1]);
     const bool falling = (d1g[g] > 0) & (d1g[g] <= d1g[g - 1]) & (d1g[g] <= d1g[g + 1]);
-    candidates[g >> 6] |= static_cast<std::uint64_t>(minimum | rising | falling) << (g & 63);
+    flag[g] = static_cast<std::uint8_t>(minimum | rising | falling);
+  }
+  std::array<std::uint64_t, kWords> candidates{};
+  for (int g8 = 0; g8 < g_count; g8 += 8) {
+    std::uint64_t chunk;
+    std::memcpy(&chunk, flag.data() + g8, sizeof(chunk));
+    // Bytes are 0/1: gather bit 0 of each byte into 8 bits (multiply-shift trick).
+    const std::uint64_t packed = (chunk * 0x0102040810204080ULL) >> 56;
+    candidates[g8 >> 6] |= packed << (g8 & 63);
   }
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
   std::array<T, 3 * kMaxOrder> phases{};
