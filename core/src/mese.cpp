@@ -65,6 +65,20 @@ MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept {
 }
 
 template <class T>
+MeseModel<T> mese_prepare_biased(std::span<const Complex<T>> b, T relative_epsilon) noexcept {
+  const int m = static_cast<int>(b.size()) - 1;
+  if (m < 1 || m > kMaxOrder) return mese_prepare<T>(b);
+  if (!all_finite(b) || !(b[0].real() > 0)) return mese_prepare<T>(b);
+  std::array<Complex<T>, kMaxSize> copy{};
+  for (int j = 0; j <= m; ++j) copy[j] = b[j];
+  const BiasResult<T> result =
+      bias<T>(std::span<Complex<T>>(copy.data(), m + 1), relative_epsilon, BiasMode::raise_b0);
+  MeseModel<T> model = mese_prepare<T>(std::span<const Complex<T>>(copy.data(), m + 1));
+  if (result.changed && model.status == PixelStatus::ok) model.status = PixelStatus::biased;
+  return model;
+}
+
+template <class T>
 T mese_denominator(const MeseModel<T>& model, T phase_rad) noexcept {
   // P(w) = Σ q_k w^k at w = e^{−iφ}, by Horner from the top coefficient.
   const Complex<T> w(std::cos(phase_rad), -std::sin(phase_rad));
@@ -378,6 +392,10 @@ bool mese_cumulative_frame(const MeseCumulative& c, std::span<double> mass) noex
 
 template MeseModel<float> mese_prepare<float>(std::span<const Complex<float>>) noexcept;
 template MeseModel<double> mese_prepare<double>(std::span<const Complex<double>>) noexcept;
+template MeseModel<float> mese_prepare_biased<float>(std::span<const Complex<float>>,
+                                                     float) noexcept;
+template MeseModel<double> mese_prepare_biased<double>(std::span<const Complex<double>>,
+                                                       double) noexcept;
 template float mese_denominator<float>(const MeseModel<float>&, float) noexcept;
 template double mese_denominator<double>(const MeseModel<double>&, double) noexcept;
 template float mese_density<float>(const MeseModel<float>&, float) noexcept;

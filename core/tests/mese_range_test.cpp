@@ -110,6 +110,27 @@ TEST(MeseRangeTest, FirstPeakAboveThresholdIsChosen) {
   EXPECT_LT(circular_distance(fast_low.phase_rad, low.phase_rad), 1e-4);
 }
 
+// Noise makes B indefinite (Prop. 1): plain prepare flags it, biased prepare repairs it (Sec. 4.3)
+// and the range is then reported with status `biased`, still near the true return.
+TEST(MeseRangeTest, BiasedMeasurementGivesBiasedStatus) {
+  testing::SparseResponse r{{2.5}, {1.0}, 0.0};
+  auto b = r.moments(4);
+  b[1] *= 1.02;  // |b1| > b0: no density has these moments
+  EXPECT_EQ(mese_prepare<double>(b).status, PixelStatus::invalid_measurement);
+  const auto model = mese_prepare_biased<double>(b);
+  ASSERT_EQ(model.status, PixelStatus::biased);
+  const auto exact = mese_range_exact(model);
+  EXPECT_EQ(exact.status, PixelStatus::biased);
+  EXPECT_LT(circular_distance(exact.phase_rad, 2.5), 0.05);
+  std::vector<Complex<float>> bf(b.begin(), b.end());
+  const auto fast = mese_range_fast(mese_prepare_biased<float>(bf));
+  EXPECT_EQ(fast.status, PixelStatus::biased);
+  EXPECT_LT(circular_distance(fast.phase_rad, exact.phase_rad), 1e-3);
+  // Valid data passes through unchanged with status ok.
+  testing::SparseResponse clean{{1.0}, {1.0}, 0.5};
+  EXPECT_EQ(mese_prepare_biased<double>(clean.moments(3)).status, PixelStatus::ok);
+}
+
 TEST(MeseRangeTest, StatusesAreReported) {
   const std::vector<Cd> invalid = {Cd(1, 0), Cd(1.2, 0)};
   EXPECT_EQ(mese_range_exact(mese_prepare<double>(invalid)).status,

@@ -42,6 +42,13 @@ struct MeseModel {
 template <class T>
 MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept;
 
+/// Biasing (Sec. 4.3, toeplitz.hpp `bias`) then mese_prepare: if λ_min(B) < relative_epsilon·b₀
+/// the moments are modified minimally (copy; the caller's b is untouched) and the status is
+/// `biased` instead of `ok`; a measurement that cannot be repaired keeps invalid_measurement.
+template <class T>
+MeseModel<T> mese_prepare_biased(std::span<const Complex<T>> b,
+                                 T relative_epsilon = T(4e-3)) noexcept;
+
 /// Reference evaluation of D(φ) = |Σ_k q_k e^{−ikφ}|² (complex Horner: accurate near the
 /// near-zeros of D that make sharp peaks, unlike the cos/sin series).
 template <class T>
