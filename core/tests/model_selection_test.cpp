@@ -31,6 +31,24 @@ void add_noise(std::vector<cd>& b, double sigma, std::mt19937& rng) {
   for (std::size_t j = 1; j < b.size(); ++j) b[j] += cd(g(rng), g(rng));
 }
 
+/// Garbage moments: random magnitudes over 1e-30..1e30 (float-safe 1e-18..1e18), random signs
+/// of b0, exact zeros, a few huge harmonics — the inputs a broken sensor can produce.
+template <class T>
+std::vector<Complex<T>> garbage(std::mt19937& rng, int m) {
+  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
+                                              sizeof(T) >= 8 ? 30.0 : 18.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 5);
+  const double level = std::pow(10.0, expo(rng));
+  std::vector<Complex<T>> b(m + 1);
+  for (int j = 0; j <= m; ++j) {
+    const int kind = pick(rng);
+    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
+    b[j] = Complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
+  }
+  return b;
+}
+
 struct Tally {
   int right = 0, total = 0;
   double rate() const { return total ? double(right) / total : 0; }
@@ -190,6 +208,23 @@ TEST(ModelSelection, LowSnrStaysBounded) {
     if (d.lambda_min < -d.noise_floor) {
       EXPECT_EQ(d.status, PixelStatus::invalid_measurement);
     }
+  }
+}
+
+TEST(Fuzz, SelectModelNeverProducesNaN) {
+  std::mt19937 rng(36);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int m = 1 + trial % kMaxOrder;
+    const auto b = garbage<float>(rng, m);
+    ModelSelectionOptions<float> options;
+    options.noise_sigma = trial % 3 == 0 ? 0.0f : std::abs(b[0].real()) * 0.01f;
+    const auto d = select_model<float>(b, options);
+    ASSERT_TRUE(std::isfinite(d.lambda_min) && std::isfinite(d.uniform) &&
+                std::isfinite(d.noise_floor) && std::isfinite(d.fit_residual2) &&
+                std::isfinite(d.fit_threshold2))
+        << trial;
+    ASSERT_GE(d.returns, 0);
+    ASSERT_LE(d.returns, m);
   }
 }
 

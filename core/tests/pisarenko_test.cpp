@@ -22,6 +22,24 @@ double circular_distance(double a, double b) {
   return std::min(d, kTwoPi - d);
 }
 
+/// Garbage moments: random magnitudes over 1e-30..1e30 (float-safe 1e-18..1e18), random signs
+/// of b0, exact zeros, a few huge harmonics — the inputs a broken sensor can produce.
+template <class T>
+std::vector<Complex<T>> garbage(std::mt19937& rng, int m) {
+  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
+                                              sizeof(T) >= 8 ? 30.0 : 18.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 5);
+  const double level = std::pow(10.0, expo(rng));
+  std::vector<Complex<T>> b(m + 1);
+  for (int j = 0; j <= m; ++j) {
+    const int kind = pick(rng);
+    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
+    b[j] = Complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
+  }
+  return b;
+}
+
 struct Scene {
   std::vector<double> phase, weight;
   double uniform = 0;
@@ -235,6 +253,32 @@ TEST(Pisarenko, ScaleInvariantWithoutOverflow) {
       EXPECT_NEAR(r.weight[k] / factor, reference.weight[k], 1e-5f) << factor;
     }
     EXPECT_NEAR(r.uniform_lambda / factor, 0.1f, 1e-5f) << factor;
+  }
+}
+
+TEST(Fuzz, PisarenkoNeverProducesNaN) {
+  std::mt19937 rng(24);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int m = 1 + trial % kMaxOrder;
+    const auto bf = garbage<float>(rng, m);
+    const auto bd = garbage<double>(rng, m);
+    const auto rf = pisarenko<float>(bf);
+    const auto rd = pisarenko<double>(bd);
+    ASSERT_LE(rf.count, m);
+    ASSERT_LE(rd.count, m);
+    ASSERT_TRUE(std::isfinite(rf.uniform_lambda) && std::isfinite(rf.residual) &&
+                std::isfinite(rf.max_radius_deviation));
+    ASSERT_TRUE(std::isfinite(rd.uniform_lambda) && std::isfinite(rd.residual));
+    for (int k = 0; k < rf.count; ++k) {
+      ASSERT_TRUE(std::isfinite(rf.phase[k]) && std::isfinite(rf.weight[k])) << trial;
+      ASSERT_GE(rf.phase[k], 0.0f);
+      ASSERT_LT(rf.phase[k], float(kTwoPi));
+      ASSERT_GT(rf.weight[k], 0.0f);
+    }
+    for (int k = 0; k < rd.count; ++k) {
+      ASSERT_TRUE(std::isfinite(rd.phase[k]) && std::isfinite(rd.weight[k])) << trial;
+      ASSERT_GT(rd.weight[k], 0.0);
+    }
   }
 }
 

@@ -39,6 +39,24 @@ std::vector<std::complex<float>> to_float(const std::vector<cd>& b) {
   return f;
 }
 
+/// Garbage moments: random magnitudes over 1e-30..1e30 (float-safe 1e-18..1e18), random signs
+/// of b0, exact zeros, a few huge harmonics — the inputs a broken sensor can produce.
+template <class T>
+std::vector<Complex<T>> garbage(std::mt19937& rng, int m) {
+  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
+                                              sizeof(T) >= 8 ? 30.0 : 18.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 5);
+  const double level = std::pow(10.0, expo(rng));
+  std::vector<Complex<T>> b(m + 1);
+  for (int j = 0; j <= m; ++j) {
+    const int kind = pick(rng);
+    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
+    b[j] = Complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
+  }
+  return b;
+}
+
 TEST(Levinson, PredictorAndQSolveTheDenseSystem) {
   std::mt19937 rng(1);
   for (int m = 1; m <= kMaxOrder; ++m) {
@@ -293,6 +311,31 @@ TEST(EstimateB0, UniformPartIsEpsilonTimesHarmonicScale) {
     EXPECT_EQ(b[0].real(), b0);
     EXPECT_NEAR(b0, -1.01 * l0, 1e-14 * std::abs(l0));
     EXPECT_NEAR(min_eigen<double>(b).lambda, -1e-2 * l0, 1e-12 * min_eigen<double>(b).scale);
+  }
+}
+
+TEST(Fuzz, EigenAndBiasNeverProduceNaN) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int m = 1 + trial % kMaxOrder;
+    auto bf = garbage<float>(rng, m);
+    auto bd = garbage<double>(rng, m);
+    const auto ef = min_eigen<float>(bf);
+    const auto ed = min_eigen<double>(bd);
+    ASSERT_TRUE(std::isfinite(ef.lambda) && std::isfinite(ed.lambda)) << trial;
+    ASSERT_LE(ef.iterations, 101);
+    for (int j = 0; j <= m; ++j) {
+      ASSERT_TRUE(std::isfinite(ef.vector[j].real()) && std::isfinite(ef.vector[j].imag()));
+      ASSERT_TRUE(std::isfinite(ed.vector[j].real()) && std::isfinite(ed.vector[j].imag()));
+    }
+    EXPECT_TRUE(ef.converged) << trial;
+    EXPECT_TRUE(ed.converged) << trial;
+    auto biased = bf;
+    const auto res =
+        bias<float>(biased, 4e-3f, trial % 2 ? BiasMode::raise_b0 : BiasMode::scale_harmonics);
+    ASSERT_TRUE(std::isfinite(res.lambda_min_after));
+    for (const auto& x : biased) ASSERT_TRUE(std::isfinite(x.real()) && std::isfinite(x.imag()));
+    ASSERT_TRUE(std::isfinite(estimate_b0<double>(bd)));
   }
 }
 
