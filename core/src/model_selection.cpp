@@ -50,6 +50,7 @@ ModelDecision<T> decide_normalised(std::span<const Complex<T>> b,
   d.noise_floor = eta;
   d.section_excess = eig.section_excess;
   d.uniform = eig.lambda;
+  d.kernel_shift = eig.lower;
   if (eig.lambda < -eta) {
     d.status = PixelStatus::invalid_measurement;  // indefinite beyond noise (Prop. 1)
   } else if (!eig.converged) {
@@ -85,6 +86,7 @@ ModelDecision<T> decide_normalised(std::span<const Complex<T>> b,
       d.returns = fit.count;
       d.model = fit.count == 1 ? SceneModel::single_return : SceneModel::sparse;
       d.uniform = fit.uniform_lambda;
+      d.fit = fit;
       return d;
     }
   }
@@ -120,6 +122,12 @@ ModelDecision<T> select_model(std::span<const Complex<T>> b,
   d.lambda_min *= scale;
   d.noise_floor *= scale;
   d.uniform *= scale;
+  d.kernel_shift *= scale;
+  for (int k = 0; k < d.fit.count; ++k) d.fit.weight[k] *= scale;
+  d.fit.uniform_lambda *= scale;
+  d.fit.uniform_density *= scale;
+  d.fit.residual_norm2 = std::min(d.fit.residual_norm2 * scale * scale, kMax);
+  d.fit.scale *= scale;
   for (auto& rho : d.section_excess) rho *= scale;
   d.fit_residual2 = std::min(d.fit_residual2 * scale * scale, kMax);
   d.fit_threshold2 = std::min(d.fit_threshold2 * scale * scale, kMax);

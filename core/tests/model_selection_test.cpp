@@ -137,6 +137,16 @@ TEST(ModelSelection, NoiseFreeExactCases) {
         EXPECT_EQ(d3.returns, 3) << m;
         EXPECT_NEAR(d3.uniform, 0.2, 1e-9);
         EXPECT_EQ(d3.candidate_order, 3);
+        // The accepted fit is handed over: exact phases/weights, and the same fit on demand.
+        ASSERT_EQ(d3.fit.count, 3);
+        const double truth[3] = {0.5, 2.0, 4.0}, weight[3] = {1.0, 0.5, 0.25};
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_NEAR(d3.fit.phase[k], truth[k], 1e-9);
+          EXPECT_NEAR(d3.fit.weight[k], weight[k], 1e-9);
+        }
+        const auto again = pisarenko_fit<double>(three, d3.lambda_min, d3.kernel_shift, 3);
+        ASSERT_EQ(again.count, 3);
+        EXPECT_NEAR(again.phase[1], 2.0, 1e-9);
       }
       // Without uniform light the same m returns sit on the PSD boundary: sparse.
       const auto boundary = testing::sparse_moments(3, std::vector<double>{0.5, 2.0, 4.0},

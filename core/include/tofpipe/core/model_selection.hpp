@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/status.hpp"
 
 namespace tofpipe::core {
@@ -71,6 +72,12 @@ struct ModelDecision {
   T fit_residual2 = 0;      ///< ‖b_{1..m} − Σ w s‖² of the tested fit
   T fit_threshold2 = 0;     ///< its acceptance threshold
   T uniform = 0;            ///< uniform part of the accepted sparse fit (b0 − Σ w), else λ_min
+  /// PD shift of the eigen solve (MinEigen::lower): with lambda_min it lets a caller run
+  /// pisarenko_fit(b, lambda_min, kernel_shift, returns) without a second eigen solve.
+  T kernel_shift = 0;
+  /// The accepted K-return fit (free uniform) when the decision came from step 4 (K < m);
+  /// count = 0 otherwise. Phases [rad] and weights are ready for the range stage.
+  PisarenkoResult<T> fit{};
 };
 
 /// Decide the model for one pixel's moments b[0..m] (m = 1..kMaxOrder).
