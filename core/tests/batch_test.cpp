@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -16,6 +19,27 @@
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/toeplitz.hpp"
+
+// Counts heap allocations while `g_count_allocations` is set (run() must not allocate).
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<int> g_allocations{0};
+}  // namespace
+// malloc/free pair on purpose (a counting replacement of the global operators); GCC cannot see
+// that the replaced operator new is the malloc below.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace tofpipe::core {
 namespace {
@@ -339,6 +363,25 @@ TEST(Batch, ConfidenceFromSmoothedDensityBounds) {
   bad.compute_confidence = true;
   bad.confidence_poisson_r = 1.0f;
   EXPECT_THROW(BatchSolver{bad}, std::invalid_argument);
+}
+
+TEST(Batch, RunDoesNotAllocate) {
+  for (Method method : {Method::naive, Method::two_frequency, Method::two_dirac, Method::mese,
+                        Method::pisarenko, Method::adaptive}) {
+    const Tile tile = realistic_tile(4, 300, 99);
+    BatchParams params = params_for(method, 4);
+    params.compute_confidence = true;
+    const BatchSolver solver(params);
+    Outputs out(tile.pixels.size());
+    const MomentSpans spans = tile.spans();
+    const BatchOutputs outputs = out.spans();
+    g_allocations = 0;
+    g_count_allocations = true;
+    const bool ran = solver.run(spans, outputs);
+    g_count_allocations = false;
+    EXPECT_TRUE(ran);
+    EXPECT_EQ(g_allocations.load(), 0) << to_string(method);
+  }
 }
 
 TEST(Batch, BadParametersFailAtPrepare) {
