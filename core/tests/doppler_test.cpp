@@ -5,12 +5,36 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <numbers>
 #include <random>
 #include <stdexcept>
 #include <vector>
+
+// Counts heap allocations while `g_count_allocations` is set (the estimators must not allocate).
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<int> g_allocations{0};
+}  // namespace
+// malloc/free pair on purpose (a counting replacement of the global operators).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+#pragma GCC diagnostic pop
 
 namespace tofpipe::core {
 namespace {
@@ -273,6 +297,28 @@ TEST(Doppler, SetupValidation) {
       std::invalid_argument);
   EXPECT_THROW(DopplerEstimator({.illumination_frequency_hz = 30e6, .exposure_s = -1.0}),
                std::invalid_argument);
+}
+
+TEST(Doppler, EstimatesDoNotAllocate) {
+  std::vector<double> ratios, shifts;
+  for (int i = 0; i <= 100; ++i) {
+    shifts.push_back((i - 50) * 2.0);
+    ratios.push_back(doppler_ratio_exact(shifts.back(), 1.97e-3, 1));
+  }
+  const DopplerEstimator calibrated(paper_config(), DopplerCalibration(ratios, shifts));
+  const DopplerEstimator est(paper_config());
+  std::vector<float> h(64, 0.01f), e(64, 1.0f), v(64), s(64);
+  std::vector<std::uint8_t> st(64);
+  g_allocations = 0;
+  g_count_allocations = true;
+  float sink = est.estimate<float>(0.01f, 1.0f).velocity;
+  sink += est.estimate_pair<double>(0.01, 1.0, 0.02, 0.5).velocity;
+  sink += calibrated.estimate<double>(0.01, 1.0).velocity;
+  const bool ran = est.estimate_pair_batch(h, e, h, e, v, s, st);
+  g_count_allocations = false;
+  EXPECT_TRUE(ran);
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 TEST(Doppler, BatchEqualsPerPixel) {
