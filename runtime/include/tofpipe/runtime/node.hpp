@@ -75,7 +75,8 @@ struct TopicEntry {
 
 /// A subscribed topic. Hot path: take() is noexcept and allocation-free; it updates the topic's
 /// statistics from the message header (header.sequence, header.stamp_capture_ns) when the type
-/// has the common header, else from the transport's publish sequence.
+/// has the common header, else from the transport's publish sequence. The drop count assumes one
+/// publisher per topic (two interleaved sequences would read as restarts).
 template <transport::Message M>
 class Input {
  public:
@@ -214,6 +215,10 @@ class Node {
   /// late is not made up for: the schedule skips ahead (a source never bursts).
   template <class OnTick>
   int spin_at(double rate_hz, OnTick&& on_tick) {
+    if (!(rate_hz > 0.0 && rate_hz <= 1e6)) {
+      throw ConfigError("node '" + name() + "': spin_at rate " + std::to_string(rate_hz) +
+                        " Hz must be in (0, 1e6]");
+    }
     set_running();
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / rate_hz));
