@@ -273,15 +273,30 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
     return r;
   }
   // Sec. 4.3 / 6: bias so that λ_min ≥ ε·b₀ (repairs indefinite B and makes Eq. 2 applicable).
-  // bias() changes b only when λ_min(B) < ε; B − ε·I positive definite (one Levinson run,
-  // Prop. 1) proves λ_min > ε, which skips its eigen solve for most pixels.
+  // bias() changes b only when λ_min(B) < ε, and finding λ_min costs an eigen solve, so first
+  // try to prove λ_min ≥ ε cheaply:
+  //  (1) from the MESE itself: B = (∫h e^{i(j−k)φ}) for the MESE density h (Theorem 1), so
+  //      x*Bx = ∫h |Σ conj(x_j) e^{ijφ}|² ≥ 2π·min h·‖x‖², and min h = (q₀/2π)/max D ≥
+  //      (q₀/2π)/(Σ|q_k|)²: λ_min ≥ q₀/(Σ|q_k|)² (O(m));
+  //  (2) else B − εI positive definite (one Levinson run, Prop. 1).
   bool biased = false;
+  MeseModel<float> model = mese_prepare<float>(work);
   if (params_.apply_bias) {
-    const float epsilon = params_.relative_bias * work[0].real();
-    if (!levinson_shifted<float>(work, epsilon).positive_definite)
+    const float b0 = work[0].real();
+    const float epsilon = params_.relative_bias * b0;
+    bool proven = false;
+    if (model.status == PixelStatus::ok) {
+      float q_sum = 0;
+      for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
+      // 1e-4·b₀ covers the float rounding of the model (Theorem 1 holds to ~1e-6 relative).
+      proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
+      if (!proven) proven = levinson_shifted<float>(work, epsilon).positive_definite;
+    }
+    if (!proven) {
       biased = bias<float>(work, params_.relative_bias, params_.bias_mode).changed;
+      if (biased) model = mese_prepare<float>(work);
+    }
   }
-  const MeseModel<float> model = mese_prepare<float>(work);
   // MESE gives a density, not return weights: amplitude is the total light b₀ (after biasing);
   // direct/indirect are left 0 (use pisarenko or adaptive for the Sec. 5.1 separation).
   r.amplitude = work[0].real();
