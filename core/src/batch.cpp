@@ -383,7 +383,14 @@ PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const
       break;
     }
     case SceneModel::sparse:
-      r = solve_pisarenko(b);
+      // A's hand-over: the accepted K-return fit, or the K-return Pisarenko at the decision's
+      // λ_min and kernel shift — no second eigen solve.
+      if (decision.fit.count > 0) {
+        r = first_return_of(decision.fit);
+      } else {
+        r = first_return_of(pisarenko_fit<float>(b, decision.lambda_min, decision.kernel_shift,
+                                                 decision.returns, pisarenko_options_));
+      }
       break;
     case SceneModel::diffuse:
       r = solve_mese(b);

@@ -18,6 +18,7 @@
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_range.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
 // Counts heap allocations while `g_count_allocations` is set (run() must not allocate).
@@ -304,7 +305,6 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
   BatchParams params = params_for(Method::adaptive, m);
   params.noise_sigma = sigma;
   const BatchSolver solver(params);
-  const BatchSolver pis(params_for(Method::pisarenko, m));
   const BatchSolver mese(params_for(Method::mese, m));
   Outputs out(tile.pixels.size());
   ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
@@ -319,13 +319,23 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
       const auto e = naive_range(tile.pixels[p][1], 23e6, 0.0f);
       want.range = e.range;
     } else if (decision.model == SceneModel::sparse) {
-      want = pis.solve_pixel(tile.pixels[p]);
+      // The decision's own K-return fit (or Pisarenko of order K at its λ_min), first return.
+      const auto fit = decision.fit.count > 0
+                           ? decision.fit
+                           : pisarenko_fit<float>(tile.pixels[p], decision.lambda_min,
+                                                  decision.kernel_shift, decision.returns);
+      want.range =
+          pisarenko_range<float>(fit, {.relative_threshold = 0.1, .base_frequency_hz = 23e6})
+              .range_m;
     } else if (decision.model == SceneModel::diffuse) {
       want = mese.solve_pixel(tile.pixels[p]);
     }
     EXPECT_EQ(out.range[p], want.range) << "pixel " << p;
     if (p % 3 == 0) {
       EXPECT_NEAR(out.range[p], phase_to_range(0.5 + 0.01 * p, 23e6), 0.02);
+    }
+    if (p % 3 == 1 && decision.model == SceneModel::sparse) {
+      EXPECT_NEAR(out.range[p], phase_to_range(1.0, 23e6), 0.02) << "pixel " << p;
     }
   }
   // Each scene kind was recognised for most of its pixels (A's selection, our dispatch).
