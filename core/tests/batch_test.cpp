@@ -394,6 +394,54 @@ TEST(Batch, RunDoesNotAllocate) {
   }
 }
 
+TEST(Batch, StabilityWhereMethodsFail) {
+  // Issue "Core numerics", stability cases, for every method through the batch API.
+  const double f = 23e6, wrap_range = unambiguous_range(f);
+  std::mt19937 rng(123);
+  std::normal_distribution<float> noise10(0.0f, 0.1f);  // SNR 10:1
+  for (int m : {1, 4}) {
+    for (Method method : {Method::naive, Method::two_frequency, Method::two_dirac, Method::mese,
+                          Method::pisarenko, Method::adaptive}) {
+      BatchParams params = params_for(method, m);
+      if ((method == Method::two_frequency && m < 2) || (method == Method::two_dirac && m < 4)) {
+        EXPECT_THROW(BatchSolver{params}, std::invalid_argument);
+        continue;
+      }
+      const BatchSolver solver(params);
+      const std::string what = std::string(to_string(method)) + " m=" + std::to_string(m);
+      // Zero signal and b₀ ≈ 0.
+      EXPECT_EQ(solver.solve_pixel(std::vector<Cf>(m + 1)).status, PixelStatus::no_signal) << what;
+      std::vector<Cf> tiny(m + 1, Cf(1e-38f, 0.0f));
+      const auto t = solver.solve_pixel(tiny);
+      EXPECT_TRUE(std::isfinite(t.range) && t.range >= 0.0f) << what;
+      // A single return at the 0/2π wrap: range just below c/(2f), never beyond.
+      std::vector<Cf> wrap(m + 1);
+      for (int j = 0; j <= m; ++j) wrap[j] = std::polar(1.0f, float(j * (kTwoPi - 2e-3)));
+      wrap[0] += 0.05f;
+      const auto w = solver.solve_pixel(wrap);
+      EXPECT_GE(w.range, 0.0f) << what;
+      EXPECT_LT(w.range, float(wrap_range)) << what;
+      const float expected = float(phase_to_range(kTwoPi - 2e-3, f));
+      const float circular = std::min(std::fabs(w.range - expected),
+                                      float(wrap_range) - std::fabs(w.range - expected));
+      EXPECT_LT(circular, 0.02f) << what << " range " << w.range;
+      // SNR 10:1 on two returns: bounded and flagged, never NaN.
+      for (int trial = 0; trial < 200; ++trial) {
+        std::vector<Cf> b(m + 1);
+        for (int j = 0; j <= m; ++j)
+          b[j] = std::polar(1.0f, j * 1.0f) + std::polar(0.5f, j * 2.0f) +
+                 Cf(noise10(rng), j ? noise10(rng) : 0.0f);
+        const auto r = solver.solve_pixel(b);
+        ASSERT_TRUE(std::isfinite(r.range) && std::isfinite(r.amplitude) &&
+                    std::isfinite(r.direct) && std::isfinite(r.indirect))
+            << what;
+        ASSERT_GE(r.range, 0.0f) << what;
+        ASSERT_LT(r.range, float(wrap_range)) << what;
+      }
+    }
+  }
+}
+
 TEST(Batch, BadParametersFailAtPrepare) {
   const auto rejects = [](BatchParams p) {
     EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
