@@ -1,9 +1,14 @@
 // `tofpipe launch FILE [name:=value ...]`: validate the graph, start RouDi if none runs, run and
 // supervise the nodes, stop everything on Ctrl-C, stop RouDi only if this launcher started it.
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -27,7 +32,40 @@ struct LaunchOptions {
   bool no_color = false;
   int grace_ms = 1500;
   std::string roudi_config;
+  double duration_s = 0;        ///< > 0: stop the graph after this long, as Ctrl-C would [s]
+  double stats_interval_s = 0;  ///< > 0: print live node statistics every this many seconds
 };
+
+// `tofpipe node list --watch 0 --interval S` as a child on our terminal: the live statistics
+// (rate, latency p50/p99, drops per topic) while the graph runs. It is an ordinary RouDi client;
+// the launcher itself stays off the transport, because stopping RouDi kills its clients.
+pid_t start_stats_watcher(double interval_s) {
+  char self[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", self, sizeof(self) - 1);
+  if (n <= 0) return -1;
+  self[n] = '\0';
+  const std::string interval = fmt::format("{}", interval_s);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    ::execl(self, self, "node", "list", "--watch", "0", "--interval", interval.c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+void stop_stats_watcher(pid_t pid) {
+  if (pid <= 0) return;
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 100; ++i) {  // up to 1 s, then SIGKILL
+    if (::waitpid(pid, &status, WNOHANG) == pid) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+}
 
 void print_graph(const std::vector<launcher::ResolvedNode>& nodes,
                  const launcher::LaunchDescription& description) {
@@ -114,7 +152,28 @@ void run_launch(const LaunchOptions& options) {
   supervisor_options.grace_period = std::chrono::milliseconds(options.grace_ms);
   supervisor_options.color = !options.no_color && ::isatty(STDERR_FILENO) != 0;
   launcher::Supervisor supervisor(std::move(nodes), supervisor_options);
+  // --duration: end the run as Ctrl-C would (scripted runs such as scripts/run-sim).
+  std::jthread stop_timer;
+  if (options.duration_s > 0) {
+    stop_timer = std::jthread([duration_s = options.duration_s](std::stop_token stop) {
+      const auto deadline = std::chrono::steady_clock::now() +
+                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(duration_s));
+      while (!stop.stop_requested() && !runtime::shutdown_requested() &&
+             std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (!stop.stop_requested()) runtime::request_shutdown();
+    });
+  }
+  const pid_t stats_pid =
+      options.stats_interval_s > 0 ? start_stats_watcher(options.stats_interval_s) : -1;
   const int code = supervisor.run();
+  stop_stats_watcher(stats_pid);
+  if (stop_timer.joinable()) {
+    stop_timer.request_stop();
+    stop_timer.join();
+  }
 
   if (roudi->owns_child()) {
     const transport::Status stopped = roudi->stop(std::chrono::milliseconds(2000));
@@ -148,6 +207,13 @@ void add_launch_command(CLI::App& root) {
   cmd->add_option("--roudi-config", options->roudi_config,
                   "RouDi config if one must be started (default: $TOFPIPE_ROUDI_CONFIG or "
                   "config/roudi.toml)");
+  cmd->add_option("--duration", options->duration_s,
+                  "stop the graph after this many seconds, as Ctrl-C would (0: run until Ctrl-C)")
+      ->check(CLI::Range(0.0, 86400.0));
+  cmd->add_option("--stats", options->stats_interval_s,
+                  "print live statistics (per node and topic: rate, latency p50/p99, drops) "
+                  "every this many seconds")
+      ->check(CLI::Range(0.2, 60.0));
   cmd->callback([options] { run_launch(*options); });
 }
 

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -14,6 +16,7 @@
 #include "tofpipe/msgs/fixed_string.hpp"
 #include "tofpipe/msgs/node_status.hpp"
 #include "tofpipe/runtime/node.hpp"
+#include "tofpipe/runtime/shutdown.hpp"
 #include "tofpipe/transport/discovery.hpp"
 #include "tofpipe/transport/runtime.hpp"
 #include "tofpipe/transport/subscriber.hpp"
@@ -24,6 +27,8 @@ namespace {
 struct NodeListOptions {
   double timeout_s = 1.5;
   bool all = false;
+  double watch_s = -1;      ///< < 0: print once; 0: refresh until Ctrl-C; > 0: for this long [s]
+  double interval_s = 1.0;  ///< refresh period with --watch [s]
 };
 
 std::string_view state_name(std::uint8_t state) {
@@ -40,40 +45,58 @@ std::string_view state_name(std::uint8_t state) {
   return "unknown";
 }
 
-void run_node_list(const NodeListOptions& options) {
-  connect_to_roudi("node list");
-  auto topics = transport::list_topics();
-  if (!topics) fail("node list", topics.error().message(), runtime::kExitRuntimeFailure);
-  // Subscribe to every status topic at once (history 1: the newest status arrives on connect),
-  // then collect for up to the timeout.
+// Status subscriptions by topic, kept across rounds of --watch (history 1: the newest status
+// arrives on connect).
+struct StatusSubscriptions {
+  std::vector<std::string> topics;
   std::vector<transport::Subscriber<msgs::NodeStatus>> subscribers;
-  for (const auto& info : topics.value()) {
-    if (info.topic.rfind(runtime::kNodeStatusTopicPrefix, 0) != 0) continue;
-    auto subscriber = transport::Subscriber<msgs::NodeStatus>::create(
-        info.topic, transport::SubscriberOptions{.queue_capacity = 2, .history_request = 1});
-    if (subscriber) subscribers.push_back(std::move(subscriber).value());
+  std::vector<msgs::NodeStatus> statuses;
+  std::vector<bool> have;
+
+  void discover() {
+    auto found = transport::list_topics();
+    if (!found) fail("node list", found.error().message(), runtime::kExitRuntimeFailure);
+    for (const auto& info : found.value()) {
+      if (info.topic.rfind(runtime::kNodeStatusTopicPrefix, 0) != 0) continue;
+      if (std::find(topics.begin(), topics.end(), info.topic) != topics.end()) continue;
+      auto subscriber = transport::Subscriber<msgs::NodeStatus>::create(
+          info.topic, transport::SubscriberOptions{.queue_capacity = 2, .history_request = 1});
+      if (!subscriber) continue;
+      topics.push_back(info.topic);
+      subscribers.push_back(std::move(subscriber).value());
+      statuses.emplace_back();
+      have.push_back(false);
+    }
   }
-  std::vector<msgs::NodeStatus> statuses(subscribers.size());
-  std::vector<bool> have(subscribers.size(), false);
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(options.timeout_s));
-  while (std::chrono::steady_clock::now() < deadline &&
-         std::count(have.begin(), have.end(), true) < static_cast<long>(have.size())) {
-    for (std::size_t i = 0; i < subscribers.size(); ++i) {
-      while (auto sample = subscribers[i].take()) {
-        statuses[i] = sample.value().get();
-        have[i] = true;
+
+  // Takes every pending status; returns once each subscription has one or at the deadline.
+  void collect(std::chrono::steady_clock::time_point deadline) {
+    while (true) {
+      for (std::size_t i = 0; i < subscribers.size(); ++i) {
+        while (auto sample = subscribers[i].take()) {
+          statuses[i] = sample.value().get();
+          have[i] = true;
+        }
+      }
+      const bool all = std::count(have.begin(), have.end(), true) == static_cast<long>(have.size());
+      if (all || std::chrono::steady_clock::now() >= deadline || runtime::shutdown_requested())
+        return;
+      if (subscribers.empty()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      } else {
+        subscribers.front().wait_for_data(std::chrono::milliseconds(20));
       }
     }
-    if (!subscribers.empty()) subscribers.front().wait_for_data(std::chrono::milliseconds(20));
   }
+};
+
+void print_statuses(const StatusSubscriptions& subs, const NodeListOptions& options) {
   const double now_s = static_cast<double>(transport::monotonic_now_ns()) * 1e-9;
   int shown = 0;
   fmt::print("{:<24} {:>8} {:<9} {:>8}  {}\n", "NODE", "PID", "STATE", "AGE", "MESSAGE");
-  for (std::size_t i = 0; i < statuses.size(); ++i) {
-    if (!have[i]) continue;
-    const msgs::NodeStatus& s = statuses[i];
+  for (std::size_t i = 0; i < subs.statuses.size(); ++i) {
+    if (!subs.have[i]) continue;
+    const msgs::NodeStatus& s = subs.statuses[i];
     const bool alive = ::kill(s.pid, 0) == 0 || errno == EPERM;
     std::string_view state = alive ? state_name(s.state) : "dead";
     if (!alive && !options.all) continue;
@@ -97,6 +120,39 @@ void run_node_list(const NodeListOptions& options) {
     ++shown;
   }
   if (shown == 0) fmt::print("(no nodes running)\n");
+  std::fflush(stdout);
+}
+
+std::chrono::steady_clock::duration seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(s));
+}
+
+void run_node_list(const NodeListOptions& options) {
+  connect_to_roudi("node list");
+  StatusSubscriptions subs;
+  subs.discover();
+  subs.collect(std::chrono::steady_clock::now() + seconds(options.timeout_s));
+  if (options.watch_s < 0) {
+    print_statuses(subs, options);
+    exit_with(runtime::kExitOk);
+  }
+  // --watch: a refreshed table every --interval seconds (live statistics), until the duration
+  // has passed (0: until Ctrl-C). New nodes are picked up each round.
+  runtime::install_shutdown_handlers();
+  const auto start = std::chrono::steady_clock::now();
+  auto next = start;
+  while (!runtime::shutdown_requested()) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print("--- t = {:.1f} s ---\n", elapsed);
+    print_statuses(subs, options);
+    next += seconds(options.interval_s);
+    if (options.watch_s > 0 && next - start > seconds(options.watch_s)) break;
+    subs.discover();
+    subs.collect(next);
+    runtime::sleep_until_or_shutdown(next);
+  }
   exit_with(runtime::kExitOk);
 }
 
@@ -113,6 +169,12 @@ void add_node_command(CLI::App& root) {
   list->add_option("-t,--timeout", options->timeout_s, "how long to collect statuses [s]")
       ->check(CLI::Range(0.1, 60.0));
   list->add_flag("-a,--all", options->all, "also show stopped and dead nodes");
+  list->add_option("-w,--watch", options->watch_s,
+                   "refresh the table every --interval seconds for this long [s] (0: until "
+                   "Ctrl-C): live statistics")
+      ->check(CLI::Range(0.0, 86400.0));
+  list->add_option("-i,--interval", options->interval_s, "refresh period with --watch [s]")
+      ->check(CLI::Range(0.2, 60.0));
   list->callback([options] { run_node_list(*options); });
 }
 
