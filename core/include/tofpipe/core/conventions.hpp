@@ -3,8 +3,8 @@
 //   b_j = ∫_0^{2π} h(φ) e^{+i j φ} dφ      j = 0..m   (trigonometric moments)
 //   b_{-j} = conj(b_j)                      (h is real)
 //   B = (b_{j-k})_{j,k=0..m}                (Hermitian Toeplitz, (m+1)×(m+1))
-//   φ = 2π f τ                 [rad]        (phase at the base frequency f [Hz], time of flight τ [s])
-//   d = c τ / 2 = c φ / (4π f) [m]          (range; the light travels there and back)
+//   φ = 2π f τ                 [rad]        (phase at the base frequency f [Hz], time of flight τ
+//   [s]) d = c τ / 2 = c φ / (4π f) [m]          (range; the light travels there and back)
 //
 // Moments are passed as b[0..m] (m+1 complex values, b[0] real). m ranges over 1..kMaxOrder.
 #pragma once
