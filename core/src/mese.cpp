@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "tofpipe/core/polynomial.hpp"
 #include "tofpipe/core/toeplitz.hpp"
@@ -33,6 +34,83 @@ MeseModel<T> constant_model(T density, PixelStatus status) noexcept {
   return model;
 }
 
+/// Float hot path of mese_prepare: the same Levinson–Durbin recursion as toeplitz.hpp's
+/// `levinson` (κ_k = −Δ_k / E_{k−1}, a ← [a; 0] + κ [0; J conj(a)], E_k = E_{k−1}(1 − |κ_k|²),
+/// same early stop) and the same autocorrelation, in split real/imaginary arrays with the complex
+/// products written out: std::complex's operator* checks for NaN/inf and calls __mulsc3, which
+/// made the generic path cost ≈ 0.2 µs per pixel at m = 4 (docs/core-methods.md). Only q and the
+/// trig coefficients of D are produced (no reflection/error/norm tables), so nothing else is
+/// written. The inputs are finite (checked by the caller), so the hand-written products agree
+/// with std::complex to rounding.
+MeseModel<float> prepare_float_lean(std::span<const Complex<float>> b, int m) noexcept {
+  std::array<float, kMaxSize> br{};
+  std::array<float, kMaxSize> bi{};
+  for (int j = 0; j <= m; ++j) {
+    br[j] = b[j].real();
+    bi[j] = b[j].imag();
+  }
+  std::array<float, kMaxSize> ar{};
+  std::array<float, kMaxSize> ai{};
+  ar[0] = 1;
+  float error = br[0];
+  for (int k = 1; k <= m; ++k) {
+    // Δ_k = Σ_{l=0}^{k−1} b_{k−l} a_l (a_0 = 1).
+    float dr = br[k];
+    float di = bi[k];
+    for (int l = 1; l < k; ++l) {
+      dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
+      di += br[k - l] * ai[l] + bi[k - l] * ar[l];
+    }
+    const float inv = 1.0f / error;
+    const float kr = -dr * inv;
+    const float ki = -di * inv;
+    ar[k] = 0;
+    ai[k] = 0;
+    for (int l = 0, r = k; l <= r; ++l, --r) {
+      const float alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
+      // a_l += κ conj(a_r), a_r += κ conj(a_l)
+      ar[l] = alr + kr * arr + ki * ari;
+      ai[l] = ali + ki * arr - kr * ari;
+      if (l != r) {
+        ar[r] = arr + kr * alr + ki * ali;
+        ai[r] = ari + ki * alr - kr * ali;
+      }
+    }
+    error *= 1.0f - (kr * kr + ki * ki);
+    if (!(error > 0.0f) || !std::isfinite(error))
+      return constant_model<float>(br[0] / float(kTwoPi), PixelStatus::invalid_measurement);
+  }
+  const float inv_error = 1.0f / error;
+  MeseModel<float> model;
+  model.m = m;
+  model.status = PixelStatus::ok;
+  std::array<float, kMaxSize> qr{};
+  std::array<float, kMaxSize> qi{};
+  for (int k = 0; k <= m; ++k) {
+    qr[k] = ar[k] * inv_error;
+    qi[k] = k == 0 ? 0.0f : ai[k] * inv_error;  // q₀ = 1/E_m is real
+  }
+  bool finite = true;
+  for (int k = 0; k <= m; ++k) finite &= std::isfinite(qr[k]) & std::isfinite(qi[k]);
+  if (!finite || !(qr[0] > 0.0f))
+    return constant_model<float>(br[0] / float(kTwoPi), PixelStatus::invalid_measurement);
+  for (int k = 0; k <= m; ++k) model.q[k] = Complex<float>(qr[k], qi[k]);
+  model.scale = qr[0] / float(kTwoPi);
+  model.total_mass = br[0];
+  // r_l = Σ_k q_{k+l} conj(q_k); D = r₀ + 2 Re Σ r_l e^{−ilφ}.
+  for (int l = 0; l <= m; ++l) {
+    float rr = 0;
+    float ri = 0;
+    for (int k = 0; k + l <= m; ++k) {
+      rr += qr[k + l] * qr[k] + qi[k + l] * qi[k];
+      ri += qi[k + l] * qr[k] - qr[k + l] * qi[k];
+    }
+    model.cos_coeff[l] = l == 0 ? rr : 2.0f * rr;
+    model.sin_coeff[l] = l == 0 ? 0.0f : 2.0f * ri;
+  }
+  return model;
+}
+
 }  // namespace
 
 template <class T>
@@ -41,6 +119,7 @@ MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept {
   if (m < 1 || m > kMaxOrder) return constant_model<T>(0, PixelStatus::bad_parameter);
   const T b0 = b[0].real();
   if (!all_finite(b) || !(b0 > 0)) return constant_model<T>(0, PixelStatus::no_signal);
+  if constexpr (std::is_same_v<T, float>) return prepare_float_lean(b, m);
   const Levinson<T> lev = levinson<T>(b);
   if (!lev.positive_definite || !all_finite(std::span<const Complex<T>>(lev.q.data(), m + 1)) ||
       !(lev.q[0].real() > 0)) {
