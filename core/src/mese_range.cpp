@@ -153,6 +153,121 @@ T bracketed_minimum(const MeseModel<T>& model, T base_r, T base_i, T delta, T lo
   return delta;
 }
 
+/// Refinement of every sampled minimum of one pixel at once: lane i holds one minimum (offset
+/// delta from its grid centre, unit vector of the centre, bracket [lo, hi]). A fixed number of
+/// safeguarded Newton steps (as in bracketed_minimum, written without branches) runs on all lanes
+/// together, so the ~3.7 minima per pixel (most of them side lobes) cost one latency chain instead
+/// of one each, and the loops over lanes vectorize. Lanes whose last step was not a small Newton
+/// step are finished by bracketed_minimum.
+/// A degree-m trig polynomial has at most m local minima, so kMaxOrder lanes always suffice (the
+/// overflow branch below only guards rounding-level extra sample minima).
+inline constexpr int kLanes = kMaxOrder;
+inline constexpr int kLaneIterations = 3;
+
+template <class T>
+struct MinimumLanes {
+  alignas(64) std::array<T, kLanes> base_r{};
+  alignas(64) std::array<T, kLanes> base_i{};
+  alignas(64) std::array<T, kLanes> delta{};
+  alignas(64) std::array<T, kLanes> lo{};
+  alignas(64) std::array<T, kLanes> hi{};
+  alignas(64) std::array<T, kLanes> last_step{};  ///< |Newton step| of the last iteration, or ∞
+  alignas(64) std::array<T, kLanes> density{};
+};
+
+/// One lane per minimum, as a GCC vector (the loops over lanes must become SIMD instructions; left
+/// to the auto-vectorizer, the fully unrolled lane loops stayed scalar).
+template <class T>
+struct LaneVector;
+template <>
+struct LaneVector<float> {
+  typedef float type __attribute__((vector_size(kLanes * sizeof(float))));
+};
+template <>
+struct LaneVector<double> {
+  typedef double type __attribute__((vector_size(kLanes * sizeof(double))));
+};
+
+template <int M, class T>
+void refine_lanes(const MeseModel<T>& model, MinimumLanes<T>& lanes) noexcept {
+  using V = typename LaneVector<T>::type;
+  static_assert(sizeof(V) == kLanes * sizeof(T));
+  V base_r, base_i, delta, lo, hi, last_step;
+  std::memcpy(&base_r, lanes.base_r.data(), sizeof(V));
+  std::memcpy(&base_i, lanes.base_i.data(), sizeof(V));
+  std::memcpy(&delta, lanes.delta.data(), sizeof(V));
+  std::memcpy(&lo, lanes.lo.data(), sizeof(V));
+  std::memcpy(&hi, lanes.hi.data(), sizeof(V));
+  last_step = delta * T(0) + std::numeric_limits<T>::infinity();
+  // (cos, sin) of centre + δ per lane (unit_near's Taylor series, |δ| ≤ 0.4).
+  auto unit = [&](V& ur, V& ui) noexcept {
+    const V q = delta * delta;
+    const V c =
+        T(1) - q * (T(0.5) - q * (T(1) / T(24) - q * (T(1) / T(720) - q * (T(1) / T(40320)))));
+    const V s = delta * (T(1) - q * (T(1) / T(6) - q * (T(1) / T(120) - q * (T(1) / T(5040)))));
+    ur = base_r * c - base_i * s;
+    ui = base_r * s + base_i * c;
+  };
+  for (int it = 0; it < kLaneIterations; ++it) {
+    V ur, ui;
+    unit(ur, ui);
+    V d = delta * T(0) + model.cos_coeff[0];
+    V d1 = delta * T(0);
+    V d2 = delta * T(0);
+    V er = ur, ei = ui;
+    for (int l = 1; l <= M; ++l) {
+      const T cl = model.cos_coeff[l];
+      const T sl = model.sin_coeff[l];
+      const V c = cl * er + sl * ei;
+      const V s = sl * er - cl * ei;
+      d += c;
+      d1 += T(l) * s;
+      d2 -= T(l * l) * c;
+      if (l < M) {
+        const V nr = er * ur - ei * ui;
+        ei = er * ui + ei * ur;
+        er = nr;
+      }
+    }
+    const auto rising = d1 > T(0);  // D' > 0: the minimum is left of δ
+    lo = rising ? lo : delta;
+    hi = rising ? delta : hi;
+    // d2 > 0 keeps a maximum of D from attracting Newton; the division is guarded so that no lane
+    // produces inf/NaN.
+    const auto convex = d2 > T(0);
+    const V step = convex ? d1 / (convex ? d2 : delta * T(0) + T(1)) : delta * T(0);
+    const V next = delta - step;
+    const auto newton = convex & (next >= lo) & (next <= hi);
+    delta = newton ? next : T(0.5) * (lo + hi);
+    const V magnitude = step < T(0) ? -step : step;
+    last_step = newton ? magnitude : delta * T(0) + std::numeric_limits<T>::infinity();
+  }
+  // h at the final offsets: Horner in e^{−iφ} (accurate near the near-zeros of D).
+  V ur, ui;
+  unit(ur, ui);
+  V pr = delta * T(0) + model.q[M].real();
+  V pi = delta * T(0) + model.q[M].imag();
+  for (int k = M - 1; k >= 0; --k) {
+    const V nr = pr * ur + pi * ui + model.q[k].real();  // (pr + i pi)(ur − i ui) + q_k
+    pi = pi * ur - pr * ui + model.q[k].imag();
+    pr = nr;
+  }
+  const T floor =
+      model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
+  const V norm = pr * pr + pi * pi;
+  const V density = model.scale / (norm > floor ? norm : delta * T(0) + floor);
+  std::memcpy(lanes.delta.data(), &delta, sizeof(V));
+  std::memcpy(lanes.lo.data(), &lo, sizeof(V));
+  std::memcpy(lanes.hi.data(), &hi, sizeof(V));
+  std::memcpy(lanes.last_step.data(), &last_step, sizeof(V));
+  std::memcpy(lanes.density.data(), &density, sizeof(V));
+}
+
+/// A Newton step this small leaves an error of order step² · |D‴/D″| below float rounding of
+/// the phase (D‴/D″ ≲ 1/width of the sharpest peak the biasing allows).
+template <class T>
+inline constexpr T kConvergedStep = sizeof(T) >= 8 ? T(1e-9) : T(2e-5);
+
 template <class T>
 bool validate(const MeseModel<T>& model, const MeseRangeOptions& options,
               MeseRange<T>& result) noexcept {
@@ -240,14 +355,13 @@ const FastGrid<T>& fast_grid() noexcept {
   return grid;
 }
 
-}  // namespace
-
-template <class T>
-MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& options) noexcept {
-  MeseRange<T> result;
-  if (!validate(model, options, result)) return result;
-  const int m = model.m;
-  const int g_count = kFastGridPerOrder * m;
+/// The FAST search for a compile-time order M = model.m (loops over harmonics unroll, the grid
+/// length is a constant).
+template <int M, class T>
+void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
+                 MeseRange<T>& result) noexcept {
+  constexpr int m = M;
+  constexpr int g_count = kFastGridPerOrder * m;
   const auto& grid = fast_grid<T>();
   const T* cos_t = grid.cos_table[m - 1].data();
   const T* sin_t = grid.sin_table[m - 1].data();
@@ -298,6 +412,15 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
   std::array<T, 3 * kMaxOrder> phases{};
   std::array<T, 3 * kMaxOrder> densities{};
+  // Sampled minima go to the lanes (lane_of[i] ≥ 0); shoulders are refined on the spot.
+  MinimumLanes<T> lanes;
+  for (int i = 0; i < kLanes; ++i) {  // idle lanes: a harmless point (the phase 0)
+    lanes.base_r[i] = 1;
+    lanes.lo[i] = -spacing;
+    lanes.hi[i] = spacing;
+  }
+  std::array<int, 3 * kMaxOrder> lane_of{};
+  int lane_count = 0;
   int count = 0;
   for (int word = 0; word < kWords; ++word) {
     std::uint64_t bits = candidates[word];
@@ -317,8 +440,20 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
         const T curvature = dd[gl] - 2 * dd[g] + dd[gr];
         T start = 0;
         if (curvature > 0) start = spacing * T(0.5) * (dd[gl] - dd[gr]) / curvature;
-        delta = bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16,
-                                  densities[count]);
+        if (lane_count == kLanes) {
+          delta = bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16,
+                                    densities[count]);
+          lane_of[count] = -1;
+          phases[count++] = wrap_phase(centre + delta);
+          continue;
+        }
+        lane_of[count] = lane_count;
+        lanes.base_r[lane_count] = base_r;
+        lanes.base_i[lane_count] = base_i;
+        lanes.delta[lane_count] = start;
+        ++lane_count;
+        phases[count++] = centre;  // + the lane's offset below
+        continue;
       } else {
         // A shoulder: D' keeps its sign on the grid but its extremum approaches 0, so a minimum and
         // a maximum of D may hide inside one cell. Check D' at the parabola vertex of the samples.
@@ -342,10 +477,60 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
           continue;
         }
       }
+      lane_of[count] = -1;
       phases[count++] = wrap_phase(centre + delta);
     }
   }
+  if (lane_count > 0) {
+    refine_lanes<M>(model, lanes);
+    for (int i = 0; i < count; ++i) {
+      const int lane = lane_of[i];
+      if (lane < 0) continue;
+      T delta = lanes.delta[lane];
+      densities[i] = lanes.density[lane];
+      if (!(lanes.last_step[lane] <= kConvergedStep<T>))
+        delta = bracketed_minimum(model, lanes.base_r[lane], lanes.base_i[lane], delta,
+                                  lanes.lo[lane], lanes.hi[lane], 16, densities[i]);
+      phases[i] = wrap_phase(phases[i] + delta);
+    }
+  }
   choose(model, options, count, phases, densities, result);
+}
+
+}  // namespace
+
+template <class T>
+MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& options) noexcept {
+  MeseRange<T> result;
+  if (!validate(model, options, result)) return result;
+  switch (model.m) {
+    case 1:
+      fast_search<1>(model, options, result);
+      break;
+    case 2:
+      fast_search<2>(model, options, result);
+      break;
+    case 3:
+      fast_search<3>(model, options, result);
+      break;
+    case 4:
+      fast_search<4>(model, options, result);
+      break;
+    case 5:
+      fast_search<5>(model, options, result);
+      break;
+    case 6:
+      fast_search<6>(model, options, result);
+      break;
+    case 7:
+      fast_search<7>(model, options, result);
+      break;
+    case 8:
+      fast_search<8>(model, options, result);
+      break;
+    default:
+      result.status = PixelStatus::bad_parameter;
+  }
   return result;
 }
 
