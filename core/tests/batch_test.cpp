@@ -442,6 +442,24 @@ TEST(Batch, StabilityWhereMethodsFail) {
   }
 }
 
+TEST(Batch, UnmeasuredB0IsEstimated) {
+  // Sec. 4.3: without b₀ (re[0] = 0), estimate it from sparsity; a sparse response keeps its
+  // range under Pisarenko and MESE.
+  std::vector<Cf> b(4);
+  for (int j = 1; j <= 3; ++j)
+    b[j] = Cf(std::polar(1.0, j * range_to_phase(2.5, 23e6)) +
+              std::polar(0.4, j * range_to_phase(5.0, 23e6)));
+  for (Method method : {Method::pisarenko, Method::mese}) {
+    BatchParams params = params_for(method, 3);
+    EXPECT_EQ(BatchSolver(params).solve_pixel(b).status, PixelStatus::no_signal);
+    params.estimate_b0 = true;
+    const auto r = BatchSolver(params).solve_pixel(b);
+    EXPECT_TRUE(r.status == PixelStatus::ok || r.status == PixelStatus::biased)
+        << to_string(method) << " " << to_string(r.status);
+    EXPECT_NEAR(r.range, 2.5f, 0.02f) << to_string(method);
+  }
+}
+
 TEST(Batch, BadParametersFailAtPrepare) {
   const auto rejects = [](BatchParams p) {
     EXPECT_THROW(BatchSolver{p}, std::invalid_argument) << "method " << to_string(p.method);
