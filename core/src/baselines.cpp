@@ -301,24 +301,30 @@ TwoDiracFit<T> two_dirac_fit(std::span<const Complex<T>> b, double base_frequenc
   const T det_scale = std::norm(n2) + std::abs(n1) * std::abs(n3);
   bool two_found = false;
   if (std::abs(det) > params.singular_tolerance * det_scale && det_scale > T(0)) {
-    const C p1 = (n1 * n4 - n2 * n3) / det;
-    const C p0 = (n3 * n3 - n2 * n4) / det;
+    // Multiply by 1/det (one real division) instead of two complex divisions (__divsc3).
+    const C inv_det = std::conj(det) * (T(1) / std::norm(det));
+    const C p1 = (n1 * n4 - n2 * n3) * inv_det;
+    const C p0 = (n3 * n3 - n2 * n4) * inv_det;
     // Roots of z² + p1 z + p0 without cancellation: q = −(p1 ± √disc)/2 with the larger |·|.
     const C root_disc = std::sqrt(p1 * p1 - T(4) * p0);
     const C plus = p1 + root_disc, minus = p1 - root_disc;
     const C q = T(-0.5) * (std::norm(plus) >= std::norm(minus) ? plus : minus);
     if (std::norm(q) > T(0) && finite(q) && finite(p0)) {
-      const C z1 = q, z2 = p0 / q;
+      const C z1 = q, z2 = p0 * std::conj(q) * (T(1) / std::norm(q));
       if (finite(z2) && std::norm(z2) > T(0)) {
         T phi1 = wrap_phase(std::arg(z1)), phi2 = wrap_phase(std::arg(z2));
-        if (phi2 < phi1) std::swap(phi1, phi2);
+        // Unit phasors by normalising the roots (no sin/cos), in the order of their phases.
+        C unit1 = z1 * (T(1) / std::abs(z1)), unit2 = z2 * (T(1) / std::abs(z2));
+        if (phi2 < phi1) {
+          std::swap(phi1, phi2);
+          std::swap(unit1, unit2);
+        }
         if (circular_distance(phi1, phi2) < params.min_separation_rad) {
           // Closer than the fit can tell apart: one merged return at the weighted phase.
-          finish_single(std::arg(std::polar(T(1), phi1) + std::polar(T(1), phi2)),
-                        PixelStatus::merged_returns);
+          finish_single(std::arg(unit1 + unit2), PixelStatus::merged_returns);
         } else {
           // Normal equations of min Σ_j |b_j − w1 u1^j − w2 u2^j|², real w: G w = r.
-          const C u1 = std::polar(T(1), phi1), u2 = std::polar(T(1), phi2);
+          const C u1 = unit1, u2 = unit2;
           const C rel = std::conj(u1) * u2;  // e^{i(φ2 − φ1)}
           C rel_j = rel, u1_conj_j = std::conj(u1), u2_conj_j = std::conj(u2);
           T g12 = 0, r1 = 0, r2 = 0;
