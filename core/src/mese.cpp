@@ -42,7 +42,9 @@ MeseModel<T> constant_model(T density, PixelStatus status) noexcept {
 /// trig coefficients of D are produced (no reflection/error/norm tables), so nothing else is
 /// written. The inputs are finite (checked by the caller), so the hand-written products agree
 /// with std::complex to rounding.
-MeseModel<float> prepare_float_lean(std::span<const Complex<float>> b, int m) noexcept {
+template <int M>
+MeseModel<float> prepare_float_lean(std::span<const Complex<float>> b) noexcept {
+  constexpr int m = M;  // compile-time order: every loop below unrolls
   std::array<float, kMaxSize> br{};
   std::array<float, kMaxSize> bi{};
   for (int j = 0; j <= m; ++j) {
@@ -119,7 +121,26 @@ MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept {
   if (m < 1 || m > kMaxOrder) return constant_model<T>(0, PixelStatus::bad_parameter);
   const T b0 = b[0].real();
   if (!all_finite(b) || !(b0 > 0)) return constant_model<T>(0, PixelStatus::no_signal);
-  if constexpr (std::is_same_v<T, float>) return prepare_float_lean(b, m);
+  if constexpr (std::is_same_v<T, float>) {
+    switch (m) {
+      case 1:
+        return prepare_float_lean<1>(b);
+      case 2:
+        return prepare_float_lean<2>(b);
+      case 3:
+        return prepare_float_lean<3>(b);
+      case 4:
+        return prepare_float_lean<4>(b);
+      case 5:
+        return prepare_float_lean<5>(b);
+      case 6:
+        return prepare_float_lean<6>(b);
+      case 7:
+        return prepare_float_lean<7>(b);
+      default:
+        return prepare_float_lean<8>(b);  // m ≤ kMaxOrder checked above
+    }
+  }
   const Levinson<T> lev = levinson<T>(b);
   if (!lev.positive_definite || !all_finite(std::span<const Complex<T>>(lev.q.data(), m + 1)) ||
       !(lev.q[0].real() > 0)) {

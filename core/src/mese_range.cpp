@@ -93,7 +93,10 @@ namespace {
 template <class T>
 T wrap_phase(T phi) noexcept {
   const T two_pi = static_cast<T>(kTwoPi);
-  phi = std::fmod(phi, two_pi);
+  // FAST phases are a grid phase ± one cell: at most one turn off, no libm call needed.
+  if (phi < 0 && phi >= -two_pi) phi += two_pi;
+  if (phi >= two_pi && phi < 2 * two_pi) phi -= two_pi;
+  if (!(phi >= 0 && phi < two_pi)) phi = std::fmod(phi, two_pi);
   if (phi < 0) phi += two_pi;
   if (phi >= two_pi) phi = 0;
   return phi;
@@ -162,17 +165,17 @@ T bracketed_minimum(const MeseModel<T>& model, T base_r, T base_i, T delta, T lo
 /// A degree-m trig polynomial has at most m local minima, so kMaxOrder lanes always suffice (the
 /// overflow branch below only guards rounding-level extra sample minima).
 inline constexpr int kLanes = kMaxOrder;
-inline constexpr int kLaneIterations = 3;
+inline constexpr int kLaneIterations = 2;
 
 template <class T>
 struct MinimumLanes {
-  alignas(64) std::array<T, kLanes> base_r{};
-  alignas(64) std::array<T, kLanes> base_i{};
-  alignas(64) std::array<T, kLanes> delta{};
-  alignas(64) std::array<T, kLanes> lo{};
-  alignas(64) std::array<T, kLanes> hi{};
-  alignas(64) std::array<T, kLanes> last_step{};  ///< |Newton step| of the last iteration, or ∞
-  alignas(64) std::array<T, kLanes> density{};
+  alignas(64) std::array<T, kLanes> base_r;
+  alignas(64) std::array<T, kLanes> base_i;
+  alignas(64) std::array<T, kLanes> delta;
+  alignas(64) std::array<T, kLanes> lo;
+  alignas(64) std::array<T, kLanes> hi;
+  alignas(64) std::array<T, kLanes> last_step;  ///< |Newton step| of the last iteration, or ∞
+  alignas(64) std::array<T, kLanes> density;
 };
 
 /// One lane per minimum, as a GCC vector (the loops over lanes must become SIMD instructions; left
@@ -371,21 +374,37 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
   std::array<T, FastGrid<T>::kMaxGrid + 2> d1;  // D'(φ_g)
   T* dg = d.data() + 1;
   T* d1g = d1.data() + 1;
-  for (int g = 0; g < g_count; ++g) {
-    dg[g] = model.cos_coeff[0];
-    d1g[g] = 0;
+  // φ_{G−g} mirrors φ_g: cos lφ_{G−g} = cos lφ_g and sin lφ_{G−g} = −sin lφ_g, so four partial
+  // sums over g = 0..G/2 give D = c₀ + C ± S and D' = P ∓ Q on the whole grid (half the FMAs);
+  // the harmonics unroll (M is a constant) and the g loop vectorizes.
+  constexpr int half = g_count / 2;
+  std::array<T, half + 1> mirrored_d;
+  std::array<T, half + 1> mirrored_d1;
+  std::array<T, M + 1> cc, sc, lcc, lsc;
+  for (int l = 0; l <= M; ++l) {
+    cc[l] = model.cos_coeff[l];
+    sc[l] = model.sin_coeff[l];
+    lcc[l] = T(l) * cc[l];
+    lsc[l] = T(l) * sc[l];
   }
-  for (int l = 1; l <= m; ++l) {
-    const T c = model.cos_coeff[l];
-    const T s = model.sin_coeff[l];
-    const T lc = T(l) * c;
-    const T ls = T(l) * s;
-    const T* cr = cos_t + (l - 1) * g_count;
-    const T* sr = sin_t + (l - 1) * g_count;
-    for (int g = 0; g < g_count; ++g) {
-      dg[g] += c * cr[g] + s * sr[g];
-      d1g[g] += ls * cr[g] - lc * sr[g];
+  for (int g = 0; g <= half; ++g) {
+    T c = 0, s = 0, p = 0, q = 0;
+    for (int l = 1; l <= M; ++l) {
+      const T cr = cos_t[(l - 1) * g_count + g];
+      const T sr = sin_t[(l - 1) * g_count + g];
+      c += cc[l] * cr;
+      s += sc[l] * sr;
+      p += lsc[l] * cr;
+      q += lcc[l] * sr;
     }
+    dg[g] = cc[0] + c + s;
+    d1g[g] = p - q;
+    mirrored_d[g] = cc[0] + c - s;
+    mirrored_d1[g] = p + q;
+  }
+  for (int g = 1; g < half; ++g) {
+    dg[g_count - g] = mirrored_d[g];
+    d1g[g_count - g] = mirrored_d1[g];
   }
   dg[-1] = dg[g_count - 1];
   dg[g_count] = dg[0];
@@ -410,16 +429,18 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
     candidates[g8 >> 6] |= packed << (g8 & 63);
   }
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
-  std::array<T, 3 * kMaxOrder> phases{};
-  std::array<T, 3 * kMaxOrder> densities{};
+  std::array<T, 3 * kMaxOrder> phases;  // [0, count) is written
+  std::array<T, 3 * kMaxOrder> densities;
   // Sampled minima go to the lanes (lane_of[i] ≥ 0); shoulders are refined on the spot.
   MinimumLanes<T> lanes;
   for (int i = 0; i < kLanes; ++i) {  // idle lanes: a harmless point (the phase 0)
     lanes.base_r[i] = 1;
+    lanes.base_i[i] = 0;
+    lanes.delta[i] = 0;
     lanes.lo[i] = -spacing;
     lanes.hi[i] = spacing;
   }
-  std::array<int, 3 * kMaxOrder> lane_of{};
+  std::array<int, 3 * kMaxOrder> lane_of;  // [0, count) is written
   int lane_count = 0;
   int count = 0;
   for (int word = 0; word < kWords; ++word) {
