@@ -146,40 +146,46 @@ EigenFast min_eigen_fast(const Cx* b, float relative_degeneracy_tolerance,
   Run<M>* at_lo = &slots[0];
   Run<M>* at_hi = &slots[1];
   Run<M>* at_x = &slots[2];
-  float lo = b0 - (scale - std::abs(b0)) - 16.0f * kEps * scale;
-  float hi = b0;
-  levinson_run<M>(b, lo, M, *at_lo);
-  for (int guard = 0; !at_lo->positive_definite && guard < 8; ++guard) {
-    lo -= scale;
-    levinson_run<M>(b, lo, M, *at_lo);
-  }
-  if (!at_lo->positive_definite) return r;
   const auto newton_upper = [](const Run<M>& at, float x, float bound) noexcept {
     for (int k = 0; k <= M; ++k) bound = std::min(bound, x + at.error[k] / at.norm2[k]);
     return bound;
   };
-  hi = newton_upper(*at_lo, lo, hi);
+  // Valid data have λ_min ≥ 0 and sparse data λ_min ≈ 0: shift 0 is the most informative probe,
+  // and when it is PD (most valid pixels) the Gershgorin run of min_eigen() is not needed.
+  float lo = 0.0f;
+  float hi = b0;  // Rayleigh quotient of e₀
   bool hi_evaluated = false;
   float hi_weight = 1.0f;
-  if (lo < 0.0f && hi > 0.0f) {
-    levinson_run<M>(b, 0.0f, M, *at_x);
-    if (at_x->positive_definite) {
-      lo = 0.0f;
-      std::swap(at_lo, at_x);
-      hi = newton_upper(*at_lo, lo, hi);
-    } else {
-      hi = 0.0f;
-      std::swap(at_hi, at_x);
-      hi_evaluated = true;
+  levinson_run<M>(b, 0.0f, M, *at_lo);
+  if (at_lo->positive_definite) {
+    hi = newton_upper(*at_lo, lo, hi);
+  } else {
+    std::swap(at_hi, at_lo);
+    // Below every Gershgorin disc, with a margin so that B − lo·I is PD despite rounding.
+    lo = b0 - (scale - std::abs(b0)) - 16.0f * kEps * scale;
+    levinson_run<M>(b, lo, M, *at_lo);
+    for (int guard = 0; !at_lo->positive_definite && guard < 8; ++guard) {
+      lo -= scale;
+      levinson_run<M>(b, lo, M, *at_lo);
     }
+    if (!at_lo->positive_definite) return r;
+    hi = std::min(newton_upper(*at_lo, lo, hi), 0.0f);
+    hi_evaluated = hi == 0.0f;  // at_hi is the failed run at 0; else the bound is probed next
+    if (!(hi > lo)) hi = lo;
   }
   const float stop_width = 4.0f * kEps * scale;
+  constexpr float kNewtonBackoff =
+      0.1f;  // measured: 0 / 0.05 / 0.1 / 0.25 → 10.9 / 8.5 / 7.5 / 8.6 runs
   constexpr float kInf = std::numeric_limits<float>::infinity();
   float width_history[3] = {kInf, kInf, kInf};
   for (int it = 0; it < 100 && hi - lo > stop_width; ++it) {
     float x;
     if (!hi_evaluated) {
-      x = hi;
+      // The Newton bound overshoots λ_min only slightly (on noisy data by 3–5 % of the bracket at m
+      // = 3): probing just below it instead of at it usually lands a PD point next to λ_min, where
+      // the next Newton bound is quadratically tight; a failure there is a tighter upper end
+      // for the secant. (min_eigen() probes the bound itself, which always fails.)
+      x = hi - kNewtonBackoff * (hi - lo);
     } else {
       const int j = std::max(at_hi->failed_at, 0);
       const float e_lo = at_lo->error[j];

@@ -19,6 +19,21 @@ bool all_finite(std::span<const Complex<T>> b) noexcept {
 }
 
 /// |b0| + 2 Σ_{j≥1} |b_j|: Gershgorin bound of ‖B‖₂ (every row sum of |B| is at most this).
+/// a·b and a·conj(b) written out: GCC's std::complex multiplication checks its result for NaN and
+/// calls __mulsc3/__muldc3 (C99 Annex G inf recovery), which blocks unrolling of the O(m²) loops.
+/// Inputs here are finite (checked on entry) and the recursion stops at the first non-finite or
+/// non-positive prediction error, so the recovery path can never matter.
+template <class T>
+Complex<T> multiply(Complex<T> a, Complex<T> b) noexcept {
+  return Complex<T>(a.real() * b.real() - a.imag() * b.imag(),
+                    a.real() * b.imag() + a.imag() * b.real());
+}
+template <class T>
+Complex<T> multiply_conj(Complex<T> a, Complex<T> b) noexcept {
+  return Complex<T>(a.real() * b.real() + a.imag() * b.imag(),
+                    a.imag() * b.real() - a.real() * b.imag());
+}
+
 template <class T>
 T toeplitz_scale(std::span<const Complex<T>> b) noexcept {
   T s = std::abs(b[0].real());
@@ -50,16 +65,17 @@ Levinson<T> levinson_shifted(std::span<const Complex<T>> b, T shift) noexcept {
   for (int k = 1; k <= m; ++k) {
     // Δ_k = Σ_{l=0}^{k-1} b_{k-l} a_l: row k of B_{k+1} applied to [a; 0]. b0 never enters.
     Complex<T> delta = b[k];
-    for (int l = 1; l < k; ++l) delta += b[k - l] * a[l];
-    const Complex<T> kappa = -delta / error;
+    for (int l = 1; l < k; ++l) delta += multiply(b[k - l], a[l]);
+    const T minus_inverse = T(-1) / error;
+    const Complex<T> kappa(delta.real() * minus_inverse, delta.imag() * minus_inverse);
     out.reflection[k - 1] = kappa;
     // a ← [a; 0] + κ [0; J conj(a)], in place from both ends.
     a[k] = Complex<T>(0);
     for (int l = 0, r = k; l <= r; ++l, --r) {
       const Complex<T> al = a[l];
       const Complex<T> ar = a[r];
-      a[l] = al + kappa * std::conj(ar);
-      if (l != r) a[r] = ar + kappa * std::conj(al);
+      a[l] = al + multiply_conj(kappa, ar);
+      if (l != r) a[r] = ar + multiply_conj(kappa, al);
     }
     error *= T(1) - std::norm(kappa);
     out.prediction_error[k] = error;
