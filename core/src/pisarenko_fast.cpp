@@ -336,6 +336,85 @@ bool aberth(const Cx* c, int n, Cx* z) noexcept {
   return true;
 }
 
+/// Principal square root; |w| is formed directly (the callers' coefficients are normalised).
+inline Cx complex_sqrt(Cx w) noexcept {
+  const float r = std::sqrt(norm(w));
+  if (!(r > 0.0f)) return {0.0f, 0.0f};
+  if (w.re >= 0.0f) {
+    const float t = std::sqrt(0.5f * (r + w.re));
+    return {t, w.im / (2.0f * t)};
+  }
+  const float t = std::sqrt(0.5f * (r - w.re));
+  return {std::abs(w.im) / (2.0f * t), std::copysign(t, w.im)};
+}
+
+/// Closed-form roots of the monic quadratic (n = 2, stable form z₁ = −(c₁ ± √Δ)/2, z₂ = c₀/z₁) or
+/// cubic (n = 3, Cardano on the depressed cubic), then one Newton step per root on the original
+/// polynomial, each kept only if it lowers |p|. Accepted only if every root meets the loose
+/// backward-error bound of polynomial_roots() (64·n·eps·Σ|c_k||z|^k) and Vieta's Σ z_k = −c_{n−1}
+/// holds to 1e-4 (two roots polished onto one would break it); otherwise the caller runs
+/// Aberth. About 3× cheaper than Aberth's 4–5 sweeps.
+template <int M>
+bool closed_form_roots(const Cx* c, int n, Cx* z) noexcept {
+  if (n == 2) {
+    const Cx discriminant = c[1] * c[1] - 4.0f * c[0];
+    Cx root = complex_sqrt(discriminant);
+    // Choose the sign that avoids cancellation in c₁ + √Δ.
+    if (c[1].re * root.re + c[1].im * root.im < 0.0f) root = {-root.re, -root.im};
+    const Cx q = -0.5f * (c[1] + root);
+    if (!(norm(q) > 0.0f)) return false;
+    z[0] = q;
+    z[1] = divide(c[0], q);
+  } else if (n == 3) {
+    const Cx third_c2 = (1.0f / 3.0f) * c[2];
+    const Cx c2_squared = c[2] * c[2];
+    const Cx p = c[1] - (1.0f / 3.0f) * c2_squared;
+    const Cx q = (2.0f / 27.0f) * (c2_squared * c[2]) - third_c2 * c[1] + c[0];
+    const Cx half_q = 0.5f * q;
+    const Cx p_third = (1.0f / 3.0f) * p;
+    const Cx discriminant = half_q * half_q + p_third * p_third * p_third;
+    Cx root = complex_sqrt(discriminant);
+    if (half_q.re * root.re + half_q.im * root.im > 0.0f) root = {-root.re, -root.im};
+    const Cx u_cubed = root - half_q;  // −q/2 ± √Δ with the larger modulus
+    const float modulus = std::sqrt(norm(u_cubed));
+    Cx u{0.0f, 0.0f};
+    if (modulus > 0.0f) {
+      const float angle = std::atan2(u_cubed.im, u_cubed.re) * (1.0f / 3.0f);
+      const float radius = std::cbrt(modulus);
+      u = {radius * std::cos(angle), radius * std::sin(angle)};
+    }
+    // v = −p/(3u) (u = 0 only for p = q = 0: a triple root at t = 0).
+    const Cx v = norm(u) > 0.0f ? divide(-1.0f * p_third, u) : Cx{0.0f, 0.0f};
+    constexpr Cx omega{-0.5f, 0.86602540378f};  // e^{2πi/3}
+    constexpr Cx omega_bar{-0.5f, -0.86602540378f};
+    z[0] = u + v - third_c2;
+    z[1] = omega * u + omega_bar * v - third_c2;
+    z[2] = omega_bar * u + omega * v - third_c2;
+  } else {
+    return false;
+  }
+  float magnitude[M + 1];
+  for (int k = 0; k <= n; ++k) magnitude[k] = std::sqrt(norm(c[k]));
+  Cx sum{0.0f, 0.0f};
+  constexpr int kPolishSteps = 1;
+  for (int i = 0; i < n; ++i) {
+    if (!finite(z[i])) return false;
+    Horner e = evaluate<M>(c, magnitude, n, z[i]);
+    for (int pass = 0; pass < kPolishSteps && norm(e.derivative) > 0.0f; ++pass) {
+      const Cx candidate = z[i] - divide(e.value, e.derivative);
+      const Horner at = evaluate<M>(c, magnitude, n, candidate);
+      if (!(norm(at.value) < norm(e.value))) break;
+      z[i] = candidate;
+      e = at;
+    }
+    const float loose = 64.0f * float(n) * kEps * e.magnitude_bound;
+    if (!(norm(e.value) <= loose * loose)) return false;
+    sum = sum + z[i];
+  }
+  const Cx vieta = sum + c[n - 1];
+  return norm(vieta) <= 1e-8f * (1.0f + norm(c[n - 1]));
+}
+
 // ---- weights of Eq. 4: Householder least squares (pisarenko.cpp) --------------------------------
 
 template <int M>
@@ -543,7 +622,9 @@ bool fit_fast(const Cx* b, const EigenFast& eig, const Run<M>& kernel,
     if (!finite(coefficient[j])) return false;
   }
   Cx root[M];
-  out.roots_converged = aberth<M>(coefficient, order, root);
+  out.roots_converged =
+      (order == 2 || order == 3) && closed_form_roots<M>(coefficient, order, root);
+  if (!out.roots_converged) out.roots_converged = aberth<M>(coefficient, order, root);
   Returns<M> r;
   r.count = order;
   for (int k = 0; k < order; ++k) {
@@ -594,10 +675,15 @@ bool fit_fast(const Cx* b, const EigenFast& eig, const Run<M>& kernel,
   }
   if (merged_any) solve_weights<M>(b, b0_sparse, r, min_weight, first, out.dropped);
   float current = residual_norm2<M>(b, b0_sparse, r, first);
-  refine<M>(b, b0_sparse, r, first, options.refine_iterations, current);
-  sort_by_phase<M>(r);
   float norm2 = 0.0f;
   for (int j = first; j <= M; ++j) norm2 += j == 0 ? b0_sparse * b0_sparse : norm(b[j]);
+  // Polishing cannot improve a fit that already meets Eq. 4 to float rounding (exact sparse
+  // data with well-conditioned roots): skip it there.
+  constexpr float kRoundingResidual = 32.0f * kEps;
+  if (current > kRoundingResidual * kRoundingResidual * norm2) {
+    refine<M>(b, b0_sparse, r, first, options.refine_iterations, current);
+  }
+  sort_by_phase<M>(r);
   out.residual_norm2 = current;
   out.residual = norm2 > 0.0f ? std::sqrt(current / norm2) : 0.0f;
   if (options.free_uniform) {
