@@ -76,7 +76,8 @@ struct Run {
 
 /// Runs orders 1..order (≤ M) on the leading section; same early stop as levinson_shifted.
 template <int M>
-inline void levinson_run(const Cx* b, float shift, int order, Run<M>& r) noexcept {
+[[gnu::always_inline]] inline void levinson_run(const Cx* b, float shift, int order,
+                                                Run<M>& r) noexcept {
   r.a[0] = {1.0f, 0.0f};
   r.norm2[0] = 1.0f;
   float e = b[0].re - shift;
@@ -86,13 +87,16 @@ inline void levinson_run(const Cx* b, float shift, int order, Run<M>& r) noexcep
     r.failed_at = 0;
     return;
   }
+#pragma GCC unroll 8
   for (int k = 1; k <= order; ++k) {
     // Δ_k = Σ_{l<k} b_{k−l} a_l, κ_k = −Δ_k / E_{k−1}.
     Cx delta = b[k];
+#pragma GCC unroll 8
     for (int l = 1; l < k; ++l) delta = delta + b[k - l] * r.a[l];
     const float minus_inverse = -1.0f / e;
     const Cx kappa{delta.re * minus_inverse, delta.im * minus_inverse};
     r.a[k] = {0.0f, 0.0f};
+#pragma GCC unroll 8
     for (int l = 0, q = k; l <= q; ++l, --q) {
       const Cx al = r.a[l];
       const Cx aq = r.a[q];
@@ -102,6 +106,7 @@ inline void levinson_run(const Cx* b, float shift, int order, Run<M>& r) noexcep
     e *= 1.0f - norm(kappa);
     r.error[k] = e;
     float n2 = 0.0f;
+#pragma GCC unroll 8
     for (int l = 0; l <= k; ++l) n2 += norm(r.a[l]);
     r.norm2[k] = n2;
     if (!(e > 0.0f) || !std::isfinite(e)) {
