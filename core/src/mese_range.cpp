@@ -156,19 +156,29 @@ T bracketed_minimum(const MeseModel<T>& model, T base_r, T base_i, T delta, T lo
   return delta;
 }
 
-/// Refinement of every sampled minimum of one pixel at once: lane i holds one minimum (offset
-/// delta from its grid centre, unit vector of the centre, bracket [lo, hi]). A fixed number of
-/// safeguarded Newton steps (as in bracketed_minimum, written without branches) runs on all lanes
-/// together, so the ~3.7 minima per pixel (most of them side lobes) cost one latency chain instead
-/// of one each, and the loops over lanes vectorize. Lanes whose last step was not a small Newton
-/// step are finished by bracketed_minimum.
-/// A degree-m trig polynomial has at most m local minima, so kMaxOrder lanes always suffice (the
-/// overflow branch below only guards rounding-level extra sample minima).
-inline constexpr int kLanes = kMaxOrder;
+/// Refinement of the sampled minima in SIMD lanes: lane i holds one minimum (offset delta from its
+/// grid centre, unit vector of the centre, bracket [lo, hi]) together with the coefficients q of
+/// its own pixel, so one pixel's minima (mese_range_fast) or those of several consecutive pixels
+/// (mese_range_fast_batch) run through one latency chain, and the loops over lanes are SIMD
+/// instructions. Safeguarded Newton as in bracketed_minimum, written without branches: at least
+/// kLaneIterations steps, then more (up to kLaneMaxIterations) while some lane's last step was not
+/// a small Newton step; lanes still unconverged then are finished by bracketed_minimum.
+inline constexpr int kPixelLanes = kMaxOrder;      ///< one pixel: at most m ≤ 8 minima
+inline constexpr int kBatchLanes = 2 * kMaxOrder;  ///< several pixels
 inline constexpr int kLaneIterations = 2;
+inline constexpr int kLaneMaxIterations = 4;
 
+/// A Newton step this small leaves an error of order step² · |D‴/D″| below float rounding of
+/// the phase (D‴/D″ ≲ 1/width of the sharpest peak the biasing allows).
 template <class T>
+inline constexpr T kConvergedStep = sizeof(T) >= 8 ? T(1e-9) : T(2e-5);
+
+template <class T, int W>
 struct MinimumLanes {
+  static constexpr int kLanes = W;
+  // clear() first: idle lanes then hold zeros (P ≡ 0: bisection only, density 0) or, after a
+  // flush, stale finite data of earlier pixels; both are harmless.
+  int count = 0;  ///< lanes in use
   alignas(64) std::array<T, kLanes> base_r;
   alignas(64) std::array<T, kLanes> base_i;
   alignas(64) std::array<T, kLanes> delta;
@@ -176,100 +186,154 @@ struct MinimumLanes {
   alignas(64) std::array<T, kLanes> hi;
   alignas(64) std::array<T, kLanes> last_step;  ///< |Newton step| of the last iteration, or ∞
   alignas(64) std::array<T, kLanes> density;
-};
+  alignas(64) std::array<T, kLanes> scale;  ///< the lane's pixel's q₀/2π
+  alignas(64) std::array<T, kLanes> floor;  ///< its D floor (as density_at_unit)
+  alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_re;  ///< its q_k, k = 0..M
+  alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_im;
 
-/// One lane per minimum, as a GCC vector (the loops over lanes must become SIMD instructions; left
-/// to the auto-vectorizer, the fully unrolled lane loops stayed scalar).
-template <class T>
-struct LaneVector;
-template <>
-struct LaneVector<float> {
-  typedef float type __attribute__((vector_size(kLanes * sizeof(float))));
-};
-template <>
-struct LaneVector<double> {
-  typedef double type __attribute__((vector_size(kLanes * sizeof(double))));
-};
+  /// Adds a minimum of `model` at grid unit vector (r, i) + offset start in [−spacing, spacing].
+  /// Zeros in every lane; with kShared (one pixel, coefficients broadcast) only the per-lane
+  /// search state is touched.
+  template <bool kShared>
+  void clear() noexcept {
+    count = 0;
+    base_r.fill(0);
+    base_i.fill(0);
+    delta.fill(0);
+    lo.fill(0);
+    hi.fill(0);
+    if constexpr (kShared) return;
+    scale.fill(0);
+    floor.fill(0);
+    for (auto& row : q_re) row.fill(0);
+    for (auto& row : q_im) row.fill(0);
+  }
 
-template <int M, class T>
-void refine_lanes(const MeseModel<T>& model, MinimumLanes<T>& lanes) noexcept {
-  using V = typename LaneVector<T>::type;
-  static_assert(sizeof(V) == kLanes * sizeof(T));
-  V base_r, base_i, delta, lo, hi, last_step;
-  std::memcpy(&base_r, lanes.base_r.data(), sizeof(V));
-  std::memcpy(&base_i, lanes.base_i.data(), sizeof(V));
-  std::memcpy(&delta, lanes.delta.data(), sizeof(V));
-  std::memcpy(&lo, lanes.lo.data(), sizeof(V));
-  std::memcpy(&hi, lanes.hi.data(), sizeof(V));
-  last_step = delta * T(0) + std::numeric_limits<T>::infinity();
-  // (cos, sin) of centre + δ per lane (unit_near's Taylor series, |δ| ≤ 0.4).
-  auto unit = [&](V& ur, V& ui) noexcept {
-    const V q = delta * delta;
-    const V c =
-        T(1) - q * (T(0.5) - q * (T(1) / T(24) - q * (T(1) / T(720) - q * (T(1) / T(40320)))));
-    const V s = delta * (T(1) - q * (T(1) / T(6) - q * (T(1) / T(120) - q * (T(1) / T(5040)))));
-    ur = base_r * c - base_i * s;
-    ui = base_r * s + base_i * c;
-  };
-  for (int it = 0; it < kLaneIterations; ++it) {
-    V ur, ui;
-    unit(ur, ui);
-    V d = delta * T(0) + model.cos_coeff[0];
-    V d1 = delta * T(0);
-    V d2 = delta * T(0);
-    V er = ur, ei = ui;
-    for (int l = 1; l <= M; ++l) {
-      const T cl = model.cos_coeff[l];
-      const T sl = model.sin_coeff[l];
-      const V c = cl * er + sl * ei;
-      const V s = sl * er - cl * ei;
-      d += c;
-      d1 += T(l) * s;
-      d2 -= T(l * l) * c;
-      if (l < M) {
-        const V nr = er * ur - ei * ui;
-        ei = er * ui + ei * ur;
-        er = nr;
-      }
+  /// kShared: all lanes belong to one pixel (refine_lanes broadcasts its coefficients).
+  template <int M, bool kShared>
+  int add(const MeseModel<T>& model, T r, T i, T start, T spacing) noexcept {
+    const int lane = count++;
+    base_r[lane] = r;
+    base_i[lane] = i;
+    delta[lane] = start;
+    lo[lane] = -spacing;
+    hi[lane] = spacing;
+    if constexpr (kShared) return lane;
+    scale[lane] = model.scale;
+    floor[lane] =
+        model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
+    for (int k = 0; k <= M; ++k) {
+      q_re[k][lane] = model.q[k].real();
+      q_im[k][lane] = model.q[k].imag();
     }
+    return lane;
+  }
+};
+
+/// The lanes as GCC vectors (left to the auto-vectorizer, the unrolled lane loops stayed scalar).
+template <class T, int W>
+struct LaneVector {
+  typedef T type __attribute__((vector_size(W * sizeof(T))));
+};
+
+/// kShared: every lane belongs to `model` (one pixel), so its coefficients are broadcast instead of
+/// read per lane.
+template <int M, bool kShared, class T, int W>
+void refine_lanes(MinimumLanes<T, W>& lanes, const MeseModel<T>& model) noexcept {
+  constexpr int kLanes = W;
+  using V = typename LaneVector<T, W>::type;
+  static_assert(sizeof(V) == kLanes * sizeof(T));
+  auto load = [](const std::array<T, kLanes>& a) noexcept {
+    V v;
+    std::memcpy(&v, a.data(), sizeof(V));
+    return v;
+  };
+  const V base_r = load(lanes.base_r);
+  const V base_i = load(lanes.base_i);
+  V delta = load(lanes.delta);
+  V lo = load(lanes.lo);
+  V hi = load(lanes.hi);
+  std::array<V, M + 1> qr, qi;
+  const V zero = delta * T(0);
+  for (int k = 0; k <= M; ++k) {
+    if constexpr (kShared) {
+      qr[k] = zero + model.q[k].real();
+      qi[k] = zero + model.q[k].imag();
+    } else {
+      qr[k] = load(lanes.q_re[k]);
+      qi[k] = load(lanes.q_im[k]);
+    }
+  }
+  V last_step = zero + std::numeric_limits<T>::infinity();
+  // D, D', D'' and h from one complex Horner pass per iteration: with w = e^{−iφ},
+  // P = Σ q_k w^k, P1 = Σ k q_k w^k, P2 = Σ k² q_k w^k (dP/dφ = −i P1, d²P/dφ² = −P2),
+  //   D = |P|²,  D' = 2 Im(conj(P) P1),  D'' = 2 (|P1|² − Re(conj(P) P2)).
+  // The product form keeps D and D' accurate near the near-zeros of D (sharp peaks), and h at the
+  // minimum comes from the same pass: D_min ≈ D − D'²/(2D'') = D − step·D'/2 after the Newton
+  // step (second order in the step; converged lanes have steps ≤ kConvergedStep).
+  V minimum = zero + T(1);
+  for (int it = 0; it < kLaneMaxIterations; ++it) {
+    // e^{−iφ} for φ = centre + δ (unit_near's Taylor series, |δ| ≤ 0.4).
+    const V q2 = delta * delta;
+    const V c =
+        T(1) - q2 * (T(0.5) - q2 * (T(1) / T(24) - q2 * (T(1) / T(720) - q2 * (T(1) / T(40320)))));
+    const V s = delta * (T(1) - q2 * (T(1) / T(6) - q2 * (T(1) / T(120) - q2 * (T(1) / T(5040)))));
+    const V wr = base_r * c - base_i * s;
+    const V wi = -(base_r * s + base_i * c);
+    V pr = qr[M], pi = qi[M];
+    V p1r = T(M) * qr[M], p1i = T(M) * qi[M];
+    V p2r = T(M * M) * qr[M], p2i = T(M * M) * qi[M];
+    for (int k = M - 1; k >= 0; --k) {
+      const V nr = pr * wr - pi * wi + qr[k];
+      pi = pr * wi + pi * wr + qi[k];
+      pr = nr;
+      const V n1 = p1r * wr - p1i * wi + T(k) * qr[k];
+      p1i = p1r * wi + p1i * wr + T(k) * qi[k];
+      p1r = n1;
+      const V n2 = p2r * wr - p2i * wi + T(k * k) * qr[k];
+      p2i = p2r * wi + p2i * wr + T(k * k) * qi[k];
+      p2r = n2;
+    }
+    const V d = pr * pr + pi * pi;
+    const V d1 = T(2) * (pr * p1i - pi * p1r);
+    const V d2 = T(2) * (p1r * p1r + p1i * p1i - (pr * p2r + pi * p2i));
     const auto rising = d1 > T(0);  // D' > 0: the minimum is left of δ
     lo = rising ? lo : delta;
     hi = rising ? delta : hi;
     // d2 > 0 keeps a maximum of D from attracting Newton; the division is guarded so that no lane
     // produces inf/NaN.
     const auto convex = d2 > T(0);
-    const V step = convex ? d1 / (convex ? d2 : delta * T(0) + T(1)) : delta * T(0);
+    const V step = convex ? d1 / (convex ? d2 : zero + T(1)) : zero;
     const V next = delta - step;
     const auto newton = convex & (next >= lo) & (next <= hi);
     delta = newton ? next : T(0.5) * (lo + hi);
     const V magnitude = step < T(0) ? -step : step;
-    last_step = newton ? magnitude : delta * T(0) + std::numeric_limits<T>::infinity();
+    last_step = newton ? magnitude : zero + std::numeric_limits<T>::infinity();
+    const V predicted = d - T(0.5) * step * d1;
+    minimum = newton ? (predicted > T(0.5) * d ? predicted : T(0.5) * d) : d;
+    if (it + 1 >= kLaneIterations) {
+      bool converged = true;
+      for (int i = 0; i < lanes.count; ++i) converged &= last_step[i] <= kConvergedStep<T>;
+      if (converged) break;
+    }
   }
-  // h at the final offsets: Horner in e^{−iφ} (accurate near the near-zeros of D).
-  V ur, ui;
-  unit(ur, ui);
-  V pr = delta * T(0) + model.q[M].real();
-  V pi = delta * T(0) + model.q[M].imag();
-  for (int k = M - 1; k >= 0; --k) {
-    const V nr = pr * ur + pi * ui + model.q[k].real();  // (pr + i pi)(ur − i ui) + q_k
-    pi = pi * ur - pr * ui + model.q[k].imag();
-    pr = nr;
+  V floor, scale;
+  if constexpr (kShared) {
+    floor = zero + model.cos_coeff[0] * std::numeric_limits<T>::epsilon() *
+                       std::numeric_limits<T>::epsilon();
+    scale = zero + model.scale;
+  } else {
+    floor = load(lanes.floor);
+    scale = load(lanes.scale);
   }
-  const T floor =
-      model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
-  const V norm = pr * pr + pi * pi;
-  const V density = model.scale / (norm > floor ? norm : delta * T(0) + floor);
+  const V denominator = minimum > floor ? minimum : floor;
+  const V density = denominator > T(0) ? scale / denominator : zero;  // idle lanes: 0
   std::memcpy(lanes.delta.data(), &delta, sizeof(V));
   std::memcpy(lanes.lo.data(), &lo, sizeof(V));
   std::memcpy(lanes.hi.data(), &hi, sizeof(V));
   std::memcpy(lanes.last_step.data(), &last_step, sizeof(V));
   std::memcpy(lanes.density.data(), &density, sizeof(V));
 }
-
-/// A Newton step this small leaves an error of order step² · |D‴/D″| below float rounding of
-/// the phase (D‴/D″ ≲ 1/width of the sharpest peak the biasing allows).
-template <class T>
-inline constexpr T kConvergedStep = sizeof(T) >= 8 ? T(1e-9) : T(2e-5);
 
 template <class T>
 bool validate(const MeseModel<T>& model, const MeseRangeOptions& options,
@@ -358,11 +422,23 @@ const FastGrid<T>& fast_grid() noexcept {
   return grid;
 }
 
-/// The FAST search for a compile-time order M = model.m (loops over harmonics unroll, the grid
-/// length is a constant).
-template <int M, class T>
-void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
-                 MeseRange<T>& result) noexcept {
+/// One pixel's candidates between grid search and choose(): peaks [0, count), lane_of[i] ≥ 0 for
+/// a sampled minimum waiting in the lanes (phase holds its grid centre until then).
+template <class T>
+struct PixelPeaks {
+  int count = 0;
+  std::array<T, 3 * kMaxOrder> phases;  // [0, count) is written
+  std::array<T, 3 * kMaxOrder> densities;
+  std::array<int, 3 * kMaxOrder> lane_of;
+};
+
+/// The FAST grid search for a compile-time order M = model.m (loops over harmonics unroll, the
+/// grid length is a constant): sampled minima go to the lanes while there is room (a degree-M
+/// trig polynomial has at most M minima; the scalar branch only guards rounding-level extras),
+/// shoulders are refined on the spot.
+template <int M, class T, int W>
+void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
+                   MinimumLanes<T, W>& lanes) noexcept {
   constexpr int m = M;
   constexpr int g_count = kFastGridPerOrder * m;
   const auto& grid = fast_grid<T>();
@@ -429,19 +505,9 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
     candidates[g8 >> 6] |= packed << (g8 & 63);
   }
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
-  std::array<T, 3 * kMaxOrder> phases;  // [0, count) is written
-  std::array<T, 3 * kMaxOrder> densities;
-  // Sampled minima go to the lanes (lane_of[i] ≥ 0); shoulders are refined on the spot.
-  MinimumLanes<T> lanes;
-  for (int i = 0; i < kLanes; ++i) {  // idle lanes: a harmless point (the phase 0)
-    lanes.base_r[i] = 1;
-    lanes.base_i[i] = 0;
-    lanes.delta[i] = 0;
-    lanes.lo[i] = -spacing;
-    lanes.hi[i] = spacing;
-  }
-  std::array<int, 3 * kMaxOrder> lane_of;  // [0, count) is written
-  int lane_count = 0;
+  auto& phases = peaks.phases;
+  auto& densities = peaks.densities;
+  auto& lane_of = peaks.lane_of;
   int count = 0;
   for (int word = 0; word < kWords; ++word) {
     std::uint64_t bits = candidates[word];
@@ -461,19 +527,16 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
         const T curvature = dd[gl] - 2 * dd[g] + dd[gr];
         T start = 0;
         if (curvature > 0) start = spacing * T(0.5) * (dd[gl] - dd[gr]) / curvature;
-        if (lane_count == kLanes) {
+        if (lanes.count == W) {
           delta = bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16,
                                     densities[count]);
           lane_of[count] = -1;
           phases[count++] = wrap_phase(centre + delta);
           continue;
         }
-        lane_of[count] = lane_count;
-        lanes.base_r[lane_count] = base_r;
-        lanes.base_i[lane_count] = base_i;
-        lanes.delta[lane_count] = start;
-        ++lane_count;
-        phases[count++] = centre;  // + the lane's offset below
+        lane_of[count] =
+            lanes.template add<M, W == kPixelLanes>(model, base_r, base_i, start, spacing);
+        phases[count++] = centre;  // + the lane's offset in finish_peaks
         continue;
       } else {
         // A shoulder: D' keeps its sign on the grid but its extremum approaches 0, so a minimum and
@@ -502,20 +565,63 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
       phases[count++] = wrap_phase(centre + delta);
     }
   }
-  if (lane_count > 0) {
-    refine_lanes<M>(model, lanes);
-    for (int i = 0; i < count; ++i) {
-      const int lane = lane_of[i];
-      if (lane < 0) continue;
-      T delta = lanes.delta[lane];
-      densities[i] = lanes.density[lane];
-      if (!(lanes.last_step[lane] <= kConvergedStep<T>))
-        delta = bracketed_minimum(model, lanes.base_r[lane], lanes.base_i[lane], delta,
-                                  lanes.lo[lane], lanes.hi[lane], 16, densities[i]);
-      phases[i] = wrap_phase(phases[i] + delta);
-    }
+  peaks.count = count;
+}
+
+/// After refine_lanes: take the lanes' minima (bracketed_minimum for unconverged ones), choose.
+template <class T, int W>
+void finish_peaks(const MeseModel<T>& model, const MeseRangeOptions& options, PixelPeaks<T>& peaks,
+                  const MinimumLanes<T, W>& lanes, MeseRange<T>& result) noexcept {
+  for (int i = 0; i < peaks.count; ++i) {
+    const int lane = peaks.lane_of[i];
+    if (lane < 0) continue;
+    T delta = lanes.delta[lane];
+    peaks.densities[i] = lanes.density[lane];
+    if (!(lanes.last_step[lane] <= kConvergedStep<T>))
+      delta = bracketed_minimum(model, lanes.base_r[lane], lanes.base_i[lane], delta,
+                                lanes.lo[lane], lanes.hi[lane], 16, peaks.densities[i]);
+    peaks.phases[i] = wrap_phase(peaks.phases[i] + delta);
   }
-  choose(model, options, count, phases, densities, result);
+  choose(model, options, peaks.count, peaks.phases, peaks.densities, result);
+}
+
+template <int M, class T>
+void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
+                 MeseRange<T>& result) noexcept {
+  MinimumLanes<T, kPixelLanes> lanes;
+  lanes.template clear<true>();
+  PixelPeaks<T> peaks;
+  collect_peaks<M>(model, peaks, lanes);
+  if (lanes.count > 0) refine_lanes<M, true>(lanes, model);
+  finish_peaks(model, options, peaks, lanes, result);
+}
+
+/// Consecutive pixels of one order M: their minima share the lanes; a pixel is finished when the
+/// lanes it waits in have been refined (flush).
+template <int M>
+void fast_search_run(std::span<const MeseModel<float>> models, const MeseRangeOptions& options,
+                     std::span<MeseRange<float>> results) noexcept {
+  constexpr int kLanes = kBatchLanes;
+  MinimumLanes<float, kLanes> lanes;
+  lanes.clear<false>();
+  std::array<PixelPeaks<float>, kLanes> pending;
+  std::array<std::size_t, kLanes> pending_index;
+  int pending_count = 0;
+  auto flush = [&]() noexcept {
+    if (lanes.count > 0) refine_lanes<M, false>(lanes, models[0]);
+    for (int i = 0; i < pending_count; ++i)
+      finish_peaks(models[pending_index[i]], options, pending[i], lanes, results[pending_index[i]]);
+    pending_count = 0;
+    lanes.count = 0;  // stale lanes keep finite data of earlier pixels: harmless
+  };
+  for (std::size_t p = 0; p < models.size(); ++p) {
+    results[p] = MeseRange<float>{};
+    if (!validate(models[p], options, results[p])) continue;
+    if (lanes.count + M > kLanes || pending_count == kLanes) flush();
+    pending_index[pending_count] = p;
+    collect_peaks<M>(models[p], pending[pending_count++], lanes);
+  }
+  flush();
 }
 
 }  // namespace
@@ -553,6 +659,52 @@ MeseRange<T> mese_range_fast(const MeseModel<T>& model, const MeseRangeOptions& 
       result.status = PixelStatus::bad_parameter;
   }
   return result;
+}
+
+bool mese_range_fast_batch(std::span<const MeseModel<float>> models,
+                           const MeseRangeOptions& options,
+                           std::span<MeseRange<float>> results) noexcept {
+  if (models.size() != results.size()) return false;
+  std::size_t start = 0;
+  while (start < models.size()) {
+    // A run of consecutive pixels with the same order (fallback models have m = 0).
+    const int m = models[start].m;
+    std::size_t end = start + 1;
+    while (end < models.size() && models[end].m == m) ++end;
+    const auto run = models.subspan(start, end - start);
+    const auto out = results.subspan(start, end - start);
+    switch (m) {
+      case 1:
+        fast_search_run<1>(run, options, out);
+        break;
+      case 2:
+        fast_search_run<2>(run, options, out);
+        break;
+      case 3:
+        fast_search_run<3>(run, options, out);
+        break;
+      case 4:
+        fast_search_run<4>(run, options, out);
+        break;
+      case 5:
+        fast_search_run<5>(run, options, out);
+        break;
+      case 6:
+        fast_search_run<6>(run, options, out);
+        break;
+      case 7:
+        fast_search_run<7>(run, options, out);
+        break;
+      case 8:
+        fast_search_run<8>(run, options, out);
+        break;
+      default:
+        for (std::size_t p = 0; p < run.size(); ++p)
+          out[p] = mese_range_fast<float>(run[p], options);
+    }
+    start = end;
+  }
+  return true;
 }
 
 MeseRange<double> mese_range_exact(const MeseModel<double>& model,

@@ -196,5 +196,73 @@ TEST(MeseRangeTest, FastAgreesWithExactOnRandomPixels) {
   EXPECT_LE(disagree + status_mismatch, pixels / 1000);
 }
 
+// mese_range_fast_batch on the same 10⁵ pixels as above, grouped by order so that the minima of
+// consecutive pixels share the SIMD lanes (plus a mixed-order tail with fallback models): it must
+// agree with EXACT as well as the per-pixel FAST call does, and with the per-pixel call itself.
+TEST(MeseRangeTest, FastBatchAgreesWithExactOnRandomPixels) {
+  std::mt19937_64 rng(20251212);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int pixels = 100000;
+  std::array<std::vector<MeseModel<float>>, kMaxSize> fast_models;
+  std::array<std::vector<MeseRange<double>>, kMaxSize> exact_results;
+  for (int p = 0; p < pixels; ++p) {
+    const int m = 2 + p % 7;
+    const int returns = 1 + static_cast<int>(rng() % m);
+    auto r = testing::random_sparse(rng, returns, 0.3 * unit(rng) * unit(rng));
+    auto b = r.moments(m);
+    const double sigma = 1e-3 * b[0].real();
+    for (int j = 1; j <= m; ++j) b[j] += Cd(sigma * noise(rng), sigma * noise(rng));
+    std::vector<Cd> biased = b;
+    bias<double>(biased, 4e-3);
+    std::vector<Complex<float>> bf(biased.begin(), biased.end());
+    fast_models[m].push_back(mese_prepare<float>(bf));
+    exact_results[m].push_back(mese_range_exact(mese_prepare<double>(biased)));
+  }
+  int disagree = 0, status_mismatch = 0, differs_from_single = 0, compared = 0;
+  for (int m = 2; m <= 8; ++m) {
+    std::vector<MeseRange<float>> batch(fast_models[m].size());
+    ASSERT_TRUE(mese_range_fast_batch(fast_models[m], {}, batch));
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      const auto& exact = exact_results[m][i];
+      const auto single = mese_range_fast(fast_models[m][i]);
+      ASSERT_TRUE(std::isfinite(batch[i].phase_rad) && std::isfinite(batch[i].peak_density));
+      if (single.status != batch[i].status ||
+          circular_distance(single.phase_rad, batch[i].phase_rad) > 1e-5)
+        ++differs_from_single;
+      if (exact.status != batch[i].status) {
+        ++status_mismatch;
+        continue;
+      }
+      if (exact.status != PixelStatus::ok) continue;
+      ++compared;
+      if (circular_distance(exact.phase_rad, batch[i].phase_rad) > 1e-4) ++disagree;
+    }
+  }
+  std::printf(
+      "FAST batch vs EXACT: %d pixels, %d compared, %d status mismatches, %d phase "
+      "disagreements; %d differ from the per-pixel FAST call\n",
+      pixels, compared, status_mismatch, disagree, differs_from_single);
+  EXPECT_GT(compared, pixels * 9 / 10);
+  EXPECT_LE(disagree + status_mismatch, pixels / 1000);
+  EXPECT_LE(differs_from_single, pixels / 10000);
+  // Mixed orders and non-ok models in one span: each pixel as the per-pixel call.
+  std::vector<MeseModel<float>> mixed;
+  for (int m = 2; m <= 8; ++m)
+    for (int i = 0; i < 5; ++i) mixed.push_back(fast_models[m][i]);
+  const std::vector<Complex<float>> invalid = {{1, 0}, {1.2f, 0}};
+  mixed.insert(mixed.begin() + 7, mese_prepare<float>(invalid));
+  std::vector<MeseRange<float>> out(mixed.size());
+  ASSERT_TRUE(mese_range_fast_batch(mixed, {}, out));
+  for (std::size_t i = 0; i < mixed.size(); ++i) {
+    const auto single = mese_range_fast(mixed[i]);
+    EXPECT_EQ(out[i].status, single.status);
+    EXPECT_LT(circular_distance(out[i].phase_rad, single.phase_rad), 1e-5);
+  }
+  EXPECT_EQ(out[7].status, PixelStatus::invalid_measurement);
+  std::vector<MeseRange<float>> wrong_size(mixed.size() - 1);
+  EXPECT_FALSE(mese_range_fast_batch(mixed, {}, wrong_size));
+}
+
 }  // namespace
 }  // namespace tofpipe::core

@@ -68,4 +68,13 @@ template <class T>
 MeseRange<T> mese_range_fast(const MeseModel<T>& model,
                              const MeseRangeOptions& options = {}) noexcept;
 
+/// FAST variant for many pixels (float): results[p] = mese_range_fast(models[p], options) up to
+/// rounding (one more Newton step may run for a peak), but the Newton refinement packs the
+/// sampled minima of consecutive pixels of the same order into one set of SIMD lanes, which hides
+/// its latency (the per-pixel call refines one pixel's minima together). Returns false, writing
+/// nothing, if the spans differ in length. Allocation-free.
+bool mese_range_fast_batch(std::span<const MeseModel<float>> models,
+                           const MeseRangeOptions& options,
+                           std::span<MeseRange<float>> results) noexcept;
+
 }  // namespace tofpipe::core
