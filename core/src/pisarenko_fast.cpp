@@ -682,9 +682,10 @@ bool fit_fast(const Cx* b, const EigenFast& eig, const Run<M>& kernel,
   float current = residual_norm2<M>(b, b0_sparse, r, first);
   float norm2 = 0.0f;
   for (int j = first; j <= M; ++j) norm2 += j == 0 ? b0_sparse * b0_sparse : norm(b[j]);
-  // Polishing cannot improve a fit that already meets Eq. 4 to float rounding (exact sparse
-  // data with well-conditioned roots): skip it there.
-  constexpr float kRoundingResidual = 32.0f * kEps;
+  // Polishing cannot improve a fit that already meets Eq. 4 to float rounding (order-m fits are
+  // exact by Theorem 2; exact sparse data): skip it there. The bound must be tight: a residual of
+  // 32 eps still hid 1e-2 rad phase errors of ill-conditioned free_uniform fits (tested).
+  constexpr float kRoundingResidual = 8.0f * kEps;
   if (current > kRoundingResidual * kRoundingResidual * norm2) {
     refine<M>(b, b0_sparse, r, first, options.refine_iterations, current);
   }

@@ -163,6 +163,43 @@ TEST(PisarenkoFast, MatchesReferenceFloatEstimator) {
   EXPECT_GE(compared, 3960);
 }
 
+// free_uniform (the model-selection variant: Eq. 4 over j = 1..m, uniform = b0 − Σw) with the
+// reference's three polishing steps: the fast path is as close to pisarenko<double> as the
+// reference float path is (phases within 2·10⁻³ rad, weights within 2·10⁻³ b₀, same count).
+TEST(PisarenkoFast, FreeUniformAndRefineOptionsAsAccurateAsReferenceFloat) {
+  std::mt19937_64 rng(73);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  PisarenkoOptions<float> options;  // reference defaults: refine_iterations = 3
+  options.free_uniform = true;
+  PisarenkoOptions<double> double_options;
+  double_options.free_uniform = true;
+  const auto far_from = [](const PisarenkoResult<double>& truth, const PisarenkoResult<float>& r,
+                           double b0) {
+    if (truth.count != r.count || truth.status != r.status) return true;
+    for (int k = 0; k < r.count; ++k) {
+      if (circular_distance(truth.phase[k], r.phase[k]) > 2e-3 ||
+          std::abs(truth.weight[k] - r.weight[k]) > 2e-3 * b0)
+        return true;
+    }
+    return std::abs(truth.uniform_lambda - r.uniform_lambda) > 2e-3 * b0;
+  };
+  int fast_far = 0, reference_far = 0;
+  const int pixels = 2000;
+  for (int p = 0; p < pixels; ++p) {
+    const int m = 2 + p % (kMaxOrder - 1);
+    const auto s = separated(rng, 1 + (p / kMaxOrder) % (m - 1), 0.6, 0.2);
+    auto bd = s.moments(m);
+    for (int j = 1; j <= m; ++j) bd[j] += Cd(noise(rng), noise(rng));
+    const auto b = to_float(bd);
+    const auto truth = pisarenko<double>(bd, double_options);
+    fast_far += far_from(truth, pisarenko_fast(b, options), bd[0].real());
+    reference_far += far_from(truth, pisarenko<float>(b, options), bd[0].real());
+  }
+  std::printf("free_uniform vs pisarenko<double>: fast %d / reference float %d of %d differ\n",
+              fast_far, reference_far, pixels);
+  EXPECT_LE(fast_far, reference_far + pixels / 100);
+}
+
 TEST(PisarenkoFast, StatusesAsReference) {
   const std::vector<Complex<float>> dark = {{0, 0}, {0, 0}};
   EXPECT_EQ(pisarenko_fast(dark).status, PixelStatus::no_signal);

@@ -19,7 +19,7 @@
 namespace tofpipe::core {
 
 /// Gauss–Newton steps the fast path uses by default (`PisarenkoOptions::refine_iterations` is
-/// honoured; pass this to get the measured speed/accuracy of docs/conventions.md Sec. 6a).
+/// honoured; docs/conventions.md Sec. 6a gives the measured speed and accuracy).
 inline constexpr int kFastRefineIterations = 1;
 
 /// Options of the fast path: the reference defaults with kFastRefineIterations polishing steps.
