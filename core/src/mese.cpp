@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -486,6 +487,161 @@ bool mese_cumulative_frame(const MeseCumulative& c, std::span<double> mass) noex
     const double next = i + 1 == n ? total : mese_cumulative(c, kTwoPi * (i + 1) / n);
     mass[i] = std::max(next - previous, 0.0);
     previous = std::max(previous, next);
+  }
+  return true;
+}
+
+namespace {
+
+/// mese_prepare_batch's SIMD width: pixels per pass (lanes of a GCC vector).
+inline constexpr int kPrepareLanes = 16;
+typedef float PrepareVector __attribute__((vector_size(kPrepareLanes * sizeof(float))));
+typedef int PrepareMask __attribute__((vector_size(kPrepareLanes * sizeof(int))));
+
+/// prepare_float_lean for kPrepareLanes pixels at once (one pixel per lane; the same operations in
+/// the same order, so each lane equals the per-pixel result). A lane that fails (not finite,
+/// b₀ ≤ 0, an error E_k ≤ 0) keeps computing harmless values and gets mese_prepare's status.
+template <int M>
+void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
+                   const std::array<std::span<const float>, kMaxSize>& im, std::size_t first,
+                   int lanes, MeseModel<float>* out) noexcept {
+  using V = PrepareVector;
+  std::array<V, M + 1> br, bi;
+  for (int j = 0; j <= M; ++j) {
+    alignas(64) std::array<float, kPrepareLanes> r{}, i{};
+    for (int l = 0; l < lanes; ++l) {
+      r[l] = re[j][first + l];
+      i[l] = j == 0 || im[j].empty() ? 0.0f : im[j][first + l];
+    }
+    if (j == 0)
+      for (int l = lanes; l < kPrepareLanes; ++l) r[l] = 1;  // padding: a valid uniform pixel
+    std::memcpy(&br[j], r.data(), sizeof(V));
+    std::memcpy(&bi[j], i.data(), sizeof(V));
+  }
+  const V zero = br[0] * 0.0f;
+  // Finite inputs (x − x is 0 only for finite x) and b₀ > 0, as mese_prepare checks.
+  PrepareMask finite = (br[0] - br[0]) == 0.0f;
+  for (int j = 1; j <= M; ++j) finite &= ((br[j] - br[j]) == 0.0f) & ((bi[j] - bi[j]) == 0.0f);
+  const PrepareMask signal = finite & (br[0] > 0.0f);
+  std::array<V, M + 1> ar, ai;
+  for (int k = 0; k <= M; ++k) {
+    ar[k] = zero;
+    ai[k] = zero;
+  }
+  ar[0] = zero + 1.0f;
+  V error = signal ? br[0] : zero + 1.0f;
+  PrepareMask positive = signal;
+  for (int k = 1; k <= M; ++k) {
+    V dr = br[k];
+    V di = bi[k];
+    for (int l = 1; l < k; ++l) {
+      dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
+      di += br[k - l] * ai[l] + bi[k - l] * ar[l];
+    }
+    const V inv = 1.0f / error;
+    const V kr = -dr * inv;
+    const V ki = -di * inv;
+    for (int l = 0, r = k; l <= r; ++l, --r) {
+      const V alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
+      ar[l] = alr + kr * arr + ki * ari;
+      ai[l] = ali + ki * arr - kr * ari;
+      if (l != r) {
+        ar[r] = arr + kr * alr + ki * ali;
+        ai[r] = ari + ki * alr - kr * ali;
+      }
+    }
+    error *= 1.0f - (kr * kr + ki * ki);
+    positive &= (error > 0.0f) & ((error - error) == 0.0f);
+    error = positive ? error : zero + 1.0f;  // failed lanes go on harmlessly
+  }
+  const V inv_error = 1.0f / error;
+  std::array<V, M + 1> qr, qi;
+  PrepareMask q_ok = positive;
+  for (int k = 0; k <= M; ++k) {
+    qr[k] = ar[k] * inv_error;
+    qi[k] = k == 0 ? zero : ai[k] * inv_error;
+    q_ok &= ((qr[k] - qr[k]) == 0.0f) & ((qi[k] - qi[k]) == 0.0f);
+  }
+  q_ok &= qr[0] > 0.0f;
+  std::array<V, M + 1> cosc, sinc;
+  for (int l = 0; l <= M; ++l) {
+    V rr = zero, ri = zero;
+    for (int k = 0; k + l <= M; ++k) {
+      rr += qr[k + l] * qr[k] + qi[k + l] * qi[k];
+      ri += qi[k + l] * qr[k] - qr[k + l] * qi[k];
+    }
+    cosc[l] = l == 0 ? rr : 2.0f * rr;
+    sinc[l] = l == 0 ? zero : 2.0f * ri;
+  }
+  for (int l = 0; l < lanes; ++l) {
+    const float b0 = br[0][l];
+    if (!signal[l]) {
+      out[l] = constant_model<float>(0, PixelStatus::no_signal);
+      continue;
+    }
+    if (!q_ok[l]) {
+      out[l] = constant_model<float>(b0 / float(kTwoPi), PixelStatus::invalid_measurement);
+      continue;
+    }
+    MeseModel<float>& model = out[l];
+    model = MeseModel<float>{};
+    model.m = M;
+    model.status = PixelStatus::ok;
+    for (int k = 0; k <= M; ++k) {
+      model.q[k] = Complex<float>(qr[k][l], qi[k][l]);
+      model.cos_coeff[k] = cosc[k][l];
+      model.sin_coeff[k] = sinc[k][l];
+    }
+    model.scale = qr[0][l] / float(kTwoPi);
+    model.total_mass = b0;
+  }
+}
+
+template <int M>
+void prepare_batch_order(const std::array<std::span<const float>, kMaxSize>& re,
+                         const std::array<std::span<const float>, kMaxSize>& im,
+                         std::span<MeseModel<float>> models) noexcept {
+  for (std::size_t first = 0; first < models.size(); first += kPrepareLanes) {
+    const int lanes = static_cast<int>(std::min<std::size_t>(kPrepareLanes, models.size() - first));
+    prepare_lanes<M>(re, im, first, lanes, models.data() + first);
+  }
+}
+
+}  // namespace
+
+bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                        const std::array<std::span<const float>, kMaxSize>& im,
+                        std::span<MeseModel<float>> models) noexcept {
+  if (m < 1 || m > kMaxOrder) return false;
+  for (int j = 0; j <= m; ++j) {
+    if (re[j].size() != models.size()) return false;
+    if (j > 0 && im[j].size() != models.size()) return false;
+  }
+  switch (m) {
+    case 1:
+      prepare_batch_order<1>(re, im, models);
+      break;
+    case 2:
+      prepare_batch_order<2>(re, im, models);
+      break;
+    case 3:
+      prepare_batch_order<3>(re, im, models);
+      break;
+    case 4:
+      prepare_batch_order<4>(re, im, models);
+      break;
+    case 5:
+      prepare_batch_order<5>(re, im, models);
+      break;
+    case 6:
+      prepare_batch_order<6>(re, im, models);
+      break;
+    case 7:
+      prepare_batch_order<7>(re, im, models);
+      break;
+    default:
+      prepare_batch_order<8>(re, im, models);
+      break;
   }
   return true;
 }

@@ -305,9 +305,11 @@ void refine_lanes(MinimumLanes<T, W>& lanes, const MeseModel<T>& model) noexcept
     const auto convex = d2 > T(0);
     const V step = convex ? d1 / (convex ? d2 : zero + T(1)) : zero;
     const V next = delta - step;
-    const auto newton = convex & (next >= lo) & (next <= hi);
-    delta = newton ? next : T(0.5) * (lo + hi);
     const V magnitude = step < T(0) ? -step : step;
+    // A step at rounding level is taken even if it leaves the bracket: once δ has converged the
+    // bracket has collapsed onto it and the sign of D' is noise (bracketed_minimum stops there).
+    const auto newton = convex & (((next >= lo) & (next <= hi)) | (magnitude <= kConvergedStep<T>));
+    delta = newton ? next : T(0.5) * (lo + hi);
     last_step = newton ? magnitude : zero + std::numeric_limits<T>::infinity();
     const V predicted = d - T(0.5) * step * d1;
     minimum = newton ? (predicted > T(0.5) * d ? predicted : T(0.5) * d) : d;

@@ -396,5 +396,72 @@ TEST(MeseTest, KnownAnswerVectors) {
       checked, worst, worst_well_conditioned);
 }
 
+// mese_prepare_batch (16 pixels per SIMD pass) must give each pixel the model of the per-pixel
+// mese_prepare<float>: same status, same q and trig coefficients to float rounding. Pixel counts
+// that are not multiples of 16 exercise the padded tail; invalid (|b₁| > b₀), dark (b₀ = 0) and
+// non-finite pixels are mixed in.
+TEST(MeseTest, PrepareBatchEqualsPerPixelFloat) {
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int m = 1; m <= 8; ++m) {
+    const int pixels = 1000 + m;
+    std::array<std::vector<float>, kMaxSize> re, im;
+    for (int j = 0; j <= m; ++j) {
+      re[j].resize(pixels);
+      im[j].resize(pixels);
+    }
+    for (int p = 0; p < pixels; ++p) {
+      auto b =
+          testing::random_sparse(rng, 1 + static_cast<int>(rng() % m), 0.3 * unit(rng)).moments(m);
+      for (int j = 1; j <= m; ++j) b[j] += Cd(1e-3 * noise(rng), 1e-3 * noise(rng));
+      bias<double>(b, 4e-3);
+      if (p % 17 == 3) b[1] = 1.5 * b[0];  // not positive definite
+      if (p % 29 == 5) b[0] = 0;           // no signal
+      if (p % 31 == 7) b[m] = Cd(std::numeric_limits<double>::quiet_NaN(), 0);
+      for (int j = 0; j <= m; ++j) {
+        re[j][p] = static_cast<float>(b[j].real());
+        im[j][p] = static_cast<float>(b[j].imag());
+      }
+    }
+    std::array<std::span<const float>, kMaxSize> rs{}, is{};
+    for (int j = 0; j <= m; ++j) {
+      rs[j] = re[j];
+      is[j] = im[j];
+    }
+    std::vector<MeseModel<float>> models(pixels);
+    ASSERT_TRUE(mese_prepare_batch(m, rs, is, models));
+    double worst = 0;
+    int ok = 0;
+    for (int p = 0; p < pixels; ++p) {
+      std::vector<Complex<float>> b(m + 1);
+      for (int j = 0; j <= m; ++j) b[j] = {re[j][p], im[j][p]};
+      const auto single = mese_prepare<float>(b);
+      ASSERT_EQ(models[p].status, single.status) << "m=" << m << " p=" << p;
+      ASSERT_EQ(models[p].m, single.m);
+      EXPECT_FLOAT_EQ(models[p].total_mass, single.total_mass);
+      EXPECT_FLOAT_EQ(models[p].scale, single.scale);
+      if (single.status != PixelStatus::ok) continue;
+      ++ok;
+      double size = 0;
+      for (int k = 0; k <= m; ++k) size = std::max(size, double(std::abs(single.q[k])));
+      for (int k = 0; k <= m; ++k) {
+        worst = std::max(worst, double(std::abs(models[p].q[k] - single.q[k])) / size);
+        worst = std::max(worst, std::abs(double(models[p].cos_coeff[k] - single.cos_coeff[k])) /
+                                    single.cos_coeff[0]);
+        worst = std::max(worst, std::abs(double(models[p].sin_coeff[k] - single.sin_coeff[k])) /
+                                    single.cos_coeff[0]);
+      }
+    }
+    EXPECT_GT(ok, pixels / 2);
+    EXPECT_LT(worst, 1e-5) << "m=" << m;  // float rounding (λ_min ≥ 4e-3 b₀ after biasing)
+  }
+  // Shape errors write nothing.
+  std::array<std::span<const float>, kMaxSize> empty{};
+  std::vector<MeseModel<float>> models(3);
+  EXPECT_FALSE(mese_prepare_batch(4, empty, empty, models));
+  EXPECT_FALSE(mese_prepare_batch(0, empty, empty, models));
+}
+
 }  // namespace
 }  // namespace tofpipe::core

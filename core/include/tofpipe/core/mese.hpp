@@ -42,6 +42,17 @@ struct MeseModel {
 template <class T>
 MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept;
 
+/// mese_prepare<float> for many pixels (structure of arrays): pixel p has b_j = (re[j][p],
+/// im[j][p]), j = 0..m (im[0] is ignored and may be empty). 16 pixels run through the Levinson
+/// recursion together in SIMD lanes, which hides its division latency; each model equals
+/// mese_prepare<float> of that pixel to float rounding (the same operations in the same order)
+/// and has the same status (ok / no_signal / invalid_measurement). Returns false, writing
+/// nothing, if m is outside 1..kMaxOrder or a span j ≤ m (j ≥ 1 for im) has a length other than
+/// models.size(). Allocation-free.
+bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                        const std::array<std::span<const float>, kMaxSize>& im,
+                        std::span<MeseModel<float>> models) noexcept;
+
 /// Biasing (Sec. 4.3, toeplitz.hpp `bias`) then mese_prepare: if λ_min(B) < relative_epsilon·b₀
 /// the moments are modified minimally (copy; the caller's b is untouched) and the status is
 /// `biased` instead of `ok`; a measurement that cannot be repaired keeps invalid_measurement.
