@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -262,6 +263,35 @@ TEST(MeseRangeTest, FastBatchAgreesWithExactOnRandomPixels) {
   EXPECT_EQ(out[7].status, PixelStatus::invalid_measurement);
   std::vector<MeseRange<float>> wrong_size(mixed.size() - 1);
   EXPECT_FALSE(mese_range_fast_batch(mixed, {}, wrong_size));
+}
+
+// Garbage scales (moments ×1e±30, ×1e±15) through the float prepare + FAST paths, per pixel and
+// batched: whatever the status, every output is finite and the phase lies in [0, 2π).
+TEST(MeseRangeTest, FastPathsStayFiniteOnExtremeScales) {
+  std::mt19937_64 rng(5);
+  std::vector<MeseModel<float>> models;
+  for (double scale : {1e-30, 1e-15, 1.0, 1e15, 1e30}) {
+    for (int p = 0; p < 40; ++p) {
+      const int m = 1 + p % 8;
+      auto b = testing::random_sparse(rng, 1 + p % m, 0.01 * (p % 3)).moments(m);
+      std::vector<Complex<float>> bf(m + 1);
+      for (int j = 0; j <= m; ++j) bf[j] = Complex<float>(b[j] * scale);
+      models.push_back(mese_prepare<float>(bf));
+    }
+  }
+  std::stable_sort(models.begin(), models.end(),
+                   [](const auto& a, const auto& b) { return a.m < b.m; });
+  std::vector<MeseRange<float>> batch(models.size());
+  ASSERT_TRUE(mese_range_fast_batch(models, {}, batch));
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    for (const auto& r : {batch[i], mese_range_fast(models[i])}) {
+      EXPECT_TRUE(std::isfinite(r.phase_rad) && r.phase_rad >= 0 && r.phase_rad < kTau) << i;
+      EXPECT_TRUE(std::isfinite(r.peak_density)) << i;
+      EXPECT_TRUE(std::isfinite(r.max_density)) << i;
+      for (int k = 0; k < r.peak_count; ++k)
+        EXPECT_TRUE(std::isfinite(r.peak_phase[k]) && std::isfinite(r.peak_density_of[k])) << i;
+    }
+  }
 }
 
 }  // namespace

@@ -13,8 +13,9 @@
 //   FAST (float or double): D sampled on a fixed grid of 16m phases (16 samples per period of the
 //                   top harmonic), each discrete minimum refined inside its two-cell bracket by
 //                   safeguarded Newton on D' (bisection on the sign of D' when Newton leaves the
-//                   bracket). No root finder, no allocation. Two peaks closer than about one grid
-//                   cell (2π/16m) can merge into one: the residual disagreement with EXACT.
+//                   bracket); all minima of a pixel (or, batched, of several pixels) at once in
+//                   SIMD lanes. No root finder, no allocation. Two peaks closer than about one
+//                   grid cell (2π/16m) can merge into one: the residual disagreement with EXACT.
 #pragma once
 
 #include <array>
