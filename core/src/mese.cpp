@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -504,7 +505,8 @@ typedef int PrepareMask __attribute__((vector_size(kPrepareLanes * sizeof(int)))
 template <int M>
 void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
                    const std::array<std::span<const float>, kMaxSize>& im, std::size_t first,
-                   int lanes, MeseModel<float>* out) noexcept {
+                   int lanes, float relative_shift, std::uint8_t* shifted_positive,
+                   MeseModel<float>* out) noexcept {
   using V = PrepareVector;
   std::array<V, M + 1> br, bi;
   for (int j = 0; j <= M; ++j) {
@@ -523,36 +525,49 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
   PrepareMask finite = (br[0] - br[0]) == 0.0f;
   for (int j = 1; j <= M; ++j) finite &= ((br[j] - br[j]) == 0.0f) & ((bi[j] - bi[j]) == 0.0f);
   const PrepareMask signal = finite & (br[0] > 0.0f);
-  std::array<V, M + 1> ar, ai;
-  for (int k = 0; k <= M; ++k) {
-    ar[k] = zero;
-    ai[k] = zero;
-  }
-  ar[0] = zero + 1.0f;
-  V error = signal ? br[0] : zero + 1.0f;
-  PrepareMask positive = signal;
-  for (int k = 1; k <= M; ++k) {
-    V dr = br[k];
-    V di = bi[k];
-    for (int l = 1; l < k; ++l) {
-      dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
-      di += br[k - l] * ai[l] + bi[k - l] * ar[l];
+  // Levinson–Durbin on the lanes with b₀ replaced by e0 (B − (b₀ − e0)·I); returns the lanes
+  // where every prediction error stayed positive and finite.
+  auto levinson = [&](V e0, std::array<V, M + 1>& ar, std::array<V, M + 1>& ai, V& error) noexcept {
+    for (int k = 0; k <= M; ++k) {
+      ar[k] = zero;
+      ai[k] = zero;
     }
-    const V inv = 1.0f / error;
-    const V kr = -dr * inv;
-    const V ki = -di * inv;
-    for (int l = 0, r = k; l <= r; ++l, --r) {
-      const V alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
-      ar[l] = alr + kr * arr + ki * ari;
-      ai[l] = ali + ki * arr - kr * ari;
-      if (l != r) {
-        ar[r] = arr + kr * alr + ki * ali;
-        ai[r] = ari + ki * alr - kr * ali;
+    ar[0] = zero + 1.0f;
+    PrepareMask positive = signal & (e0 > 0.0f);
+    error = positive ? e0 : zero + 1.0f;
+    for (int k = 1; k <= M; ++k) {
+      V dr = br[k];
+      V di = bi[k];
+      for (int l = 1; l < k; ++l) {
+        dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
+        di += br[k - l] * ai[l] + bi[k - l] * ar[l];
       }
+      const V inv = 1.0f / error;
+      const V kr = -dr * inv;
+      const V ki = -di * inv;
+      for (int l = 0, r = k; l <= r; ++l, --r) {
+        const V alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
+        ar[l] = alr + kr * arr + ki * ari;
+        ai[l] = ali + ki * arr - kr * ari;
+        if (l != r) {
+          ar[r] = arr + kr * alr + ki * ali;
+          ai[r] = ari + ki * alr - kr * ali;
+        }
+      }
+      error *= 1.0f - (kr * kr + ki * ki);
+      positive &= (error > 0.0f) & ((error - error) == 0.0f);
+      error = positive ? error : zero + 1.0f;  // failed lanes go on harmlessly
     }
-    error *= 1.0f - (kr * kr + ki * ki);
-    positive &= (error > 0.0f) & ((error - error) == 0.0f);
-    error = positive ? error : zero + 1.0f;  // failed lanes go on harmlessly
+    return positive;
+  };
+  std::array<V, M + 1> ar, ai;
+  V error;
+  const PrepareMask positive = levinson(br[0], ar, ai, error);
+  if (shifted_positive != nullptr) {
+    std::array<V, M + 1> sr, si;
+    V shifted_error;
+    const PrepareMask shifted = levinson(br[0] - relative_shift * br[0], sr, si, shifted_error);
+    for (int l = 0; l < lanes; ++l) shifted_positive[l] = shifted[l] != 0 ? 1 : 0;
   }
   const V inv_error = 1.0f / error;
   std::array<V, M + 1> qr, qi;
@@ -600,10 +615,13 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
 template <int M>
 void prepare_batch_order(const std::array<std::span<const float>, kMaxSize>& re,
                          const std::array<std::span<const float>, kMaxSize>& im,
+                         float relative_shift, std::span<std::uint8_t> shifted_positive,
                          std::span<MeseModel<float>> models) noexcept {
   for (std::size_t first = 0; first < models.size(); first += kPrepareLanes) {
     const int lanes = static_cast<int>(std::min<std::size_t>(kPrepareLanes, models.size() - first));
-    prepare_lanes<M>(re, im, first, lanes, models.data() + first);
+    prepare_lanes<M>(re, im, first, lanes, relative_shift,
+                     shifted_positive.empty() ? nullptr : shifted_positive.data() + first,
+                     models.data() + first);
   }
 }
 
@@ -612,35 +630,44 @@ void prepare_batch_order(const std::array<std::span<const float>, kMaxSize>& re,
 bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
                         const std::array<std::span<const float>, kMaxSize>& im,
                         std::span<MeseModel<float>> models) noexcept {
+  return mese_prepare_batch(m, re, im, 0.0f, {}, models);
+}
+
+bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                        const std::array<std::span<const float>, kMaxSize>& im,
+                        float relative_shift, std::span<std::uint8_t> shifted_positive,
+                        std::span<MeseModel<float>> models) noexcept {
   if (m < 1 || m > kMaxOrder) return false;
+  if (!shifted_positive.empty() && shifted_positive.size() != models.size()) return false;
   for (int j = 0; j <= m; ++j) {
     if (re[j].size() != models.size()) return false;
     if (j > 0 && im[j].size() != models.size()) return false;
   }
+  const float shift = relative_shift;
   switch (m) {
     case 1:
-      prepare_batch_order<1>(re, im, models);
+      prepare_batch_order<1>(re, im, shift, shifted_positive, models);
       break;
     case 2:
-      prepare_batch_order<2>(re, im, models);
+      prepare_batch_order<2>(re, im, shift, shifted_positive, models);
       break;
     case 3:
-      prepare_batch_order<3>(re, im, models);
+      prepare_batch_order<3>(re, im, shift, shifted_positive, models);
       break;
     case 4:
-      prepare_batch_order<4>(re, im, models);
+      prepare_batch_order<4>(re, im, shift, shifted_positive, models);
       break;
     case 5:
-      prepare_batch_order<5>(re, im, models);
+      prepare_batch_order<5>(re, im, shift, shifted_positive, models);
       break;
     case 6:
-      prepare_batch_order<6>(re, im, models);
+      prepare_batch_order<6>(re, im, shift, shifted_positive, models);
       break;
     case 7:
-      prepare_batch_order<7>(re, im, models);
+      prepare_batch_order<7>(re, im, shift, shifted_positive, models);
       break;
     default:
-      prepare_batch_order<8>(re, im, models);
+      prepare_batch_order<8>(re, im, shift, shifted_positive, models);
       break;
   }
   return true;

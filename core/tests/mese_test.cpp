@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -455,6 +457,29 @@ TEST(MeseTest, PrepareBatchEqualsPerPixelFloat) {
     }
     EXPECT_GT(ok, pixels / 2);
     EXPECT_LT(worst, 1e-5) << "m=" << m;  // float rounding (λ_min ≥ 4e-3 b₀ after biasing)
+    // With the shifted test (the one BatchSolver runs before bias()): same models, and the flag
+    // equals levinson_shifted<float>(b, ε b₀).positive_definite. ε = 2e-2 lies inside the λ_min/b₀
+    // range of these pixels, so both outcomes occur; a pixel at the boundary may differ by
+    // rounding.
+    const float epsilon = 2e-2f;
+    std::vector<std::uint8_t> shifted(pixels);
+    std::vector<MeseModel<float>> again(pixels);
+    ASSERT_TRUE(mese_prepare_batch(m, rs, is, epsilon, shifted, again));
+    int differ = 0, positive = 0;
+    for (int p = 0; p < pixels; ++p) {
+      std::vector<Complex<float>> b(m + 1);
+      for (int j = 0; j <= m; ++j) b[j] = {re[j][p], im[j][p]};
+      const bool expected = levinson_shifted<float>(b, epsilon * re[0][p]).positive_definite;
+      differ += (shifted[p] != 0) != expected;
+      positive += expected;
+      ASSERT_EQ(again[p].status, models[p].status);
+      EXPECT_EQ(again[p].q[m], models[p].q[m]);
+    }
+    EXPECT_GT(positive, pixels / 10) << "m=" << m;
+    EXPECT_LT(positive, pixels * 9 / 10) << "m=" << m;
+    EXPECT_LE(differ, pixels / 200) << "m=" << m;
+    std::printf("m=%d: shifted PD test %d of %d positive, %d differ from levinson_shifted\n", m,
+                positive, pixels, differ);
   }
   // Shape errors write nothing.
   std::array<std::span<const float>, kMaxSize> empty{};

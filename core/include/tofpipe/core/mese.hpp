@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -51,6 +52,16 @@ MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept;
 /// models.size(). Allocation-free.
 bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
                         const std::array<std::span<const float>, kMaxSize>& im,
+                        std::span<MeseModel<float>> models) noexcept;
+
+/// As above, plus the Proposition 1 test of B − ε·b₀·I per pixel (ε = relative_shift), run in the
+/// same SIMD pass: shifted_positive[p] = 1 exactly when that matrix is positive definite, i.e.
+/// λ_min(B) > ε·b₀, which is levinson_shifted<float>(b, ε·b₀).positive_definite (toeplitz.hpp), the
+/// test that tells whether bias() would change the pixel; 0 without signal. shifted_positive must
+/// be empty (no test) or have models.size() entries.
+bool mese_prepare_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                        const std::array<std::span<const float>, kMaxSize>& im,
+                        float relative_shift, std::span<std::uint8_t> shifted_positive,
                         std::span<MeseModel<float>> models) noexcept;
 
 /// Biasing (Sec. 4.3, toeplitz.hpp `bias`) then mese_prepare: if λ_min(B) < relative_epsilon·b₀
