@@ -11,6 +11,11 @@ if(TOFPIPE_SANITIZE)
   target_compile_options(tofpipe_compile_options INTERFACE
     -fsanitize=${TOFPIPE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(tofpipe_compile_options INTERFACE -fsanitize=${TOFPIPE_SANITIZE})
+  # GCC 12's flow-based warnings misfire on instrumented code (std::regex "may be used
+  # uninitialized", array bounds in loops the sanitizer's checks keep from being folded). The
+  # Release build keeps them as errors; here they stay visible as warnings.
+  target_compile_options(tofpipe_compile_options INTERFACE
+    -Wno-error=maybe-uninitialized -Wno-error=array-bounds -Wno-error=stringop-overflow)
 endif()
 
 # tofpipe_library(NAME <name> SOURCES ... [PUBLIC_LIBS ...] [PRIVATE_LIBS ...])
