@@ -6,6 +6,7 @@
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_fast.hpp"
 #include "tofpipe/core/pisarenko_range.hpp"
 
 #include <algorithm>
@@ -132,8 +133,11 @@ void BatchSolver::prepare(const BatchParams& params) {
       if (params.method == Method::adaptive &&
           (!(params.noise_sigma >= 0.0) || !std::isfinite(params.noise_sigma)))
         fail("adaptive: noise_sigma must be >= 0, got " + str(params.noise_sigma));
-      pisarenko_options_ = PisarenkoOptions<float>{};
+      // The order-specialised fast path (docs/conventions.md Sec. 6a) with its own defaults.
+      pisarenko_options_ = pisarenko_fast_default_options();
       pisarenko_options_.no_signal_level = params.min_amplitude;
+      pisarenko_fit_options_ = PisarenkoOptions<float>{};
+      pisarenko_fit_options_.no_signal_level = params.min_amplitude;
       break;
   }
   params_ = params;
@@ -167,6 +171,10 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
   if (!fits(out.range) || !fits(out.amplitude) || !fits(out.direct) || !fits(out.indirect) ||
       !fits(out.returns) || !fits(out.confidence) || !fits(out.status))
     return false;
+  if (params_.method == Method::mese) {
+    run_mese(moments, n, out);
+    return true;
+  }
   const int size = params_.m + 1;
   std::array<Complex<float>, kMaxSize> b{};
   for (std::size_t p = 0; p < n; ++p) {
@@ -217,6 +225,11 @@ PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const no
       result = solve_adaptive(b);
       break;
   }
+  finish(b, result);
+  return result;
+}
+
+void BatchSolver::finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept {
   if (params_.compute_confidence && result.returns > 0 &&
       (result.status == PixelStatus::ok || result.status == PixelStatus::biased ||
        result.status == PixelStatus::merged_returns))
@@ -227,7 +240,6 @@ PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const no
   result.direct = finite_or_zero(result.direct);
   result.indirect = finite_or_zero(result.indirect);
   result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
-  return result;
 }
 
 PixelResult BatchSolver::solve_naive(std::span<const Complex<float>> b) const noexcept {
@@ -316,12 +328,146 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   return r;
 }
 
+void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
+                           const BatchOutputs& out) const noexcept {
+  // solve_mese per pixel, reorganised per tile so that the two O(m²) stages run 16 pixels per
+  // SIMD pass (mese_prepare_batch, mese_range_fast_batch). Stack scratch: no allocation.
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int m = params_.m;
+  const int size = m + 1;
+  std::array<std::array<float, kTile>, kMaxSize> re_scratch;  // estimate_b0 only
+  std::array<std::array<float, kTile>, kMaxSize> im_scratch;
+  std::array<std::uint8_t, kTile> shifted_positive;
+  std::array<std::uint8_t, kTile> biased;
+  std::array<std::uint8_t, kTile> skip;  // result already final (invalid, no signal, bad model)
+  std::array<MeseModel<float>, kTile> models;
+  std::array<MeseRange<float>, kTile> ranges;
+  std::array<PixelResult, kTile> results;
+  std::array<Complex<float>, kMaxSize> b{};
+  const auto pixel_moments = [&](std::size_t p) {
+    // b₀ is real by definition (h is real); an imaginary part there is ignored.
+    b[0] = Complex<float>(moments.re[0][p], 0.0f);
+    for (int j = 1; j < size; ++j) b[j] = Complex<float>(moments.re[j][p], moments.im[j][p]);
+    return std::span<const Complex<float>>(b.data(), size);
+  };
+  for (std::size_t start = 0; start < n; start += kTile) {
+    const std::size_t count = std::min(kTile, n - start);
+    // (a) the moments the MESE sees: the caller's spans, or a copy with b₀ estimated.
+    std::array<std::span<const float>, kMaxSize> re{}, im{};
+    if (params_.estimate_b0) {
+      std::array<Complex<float>, kMaxSize> work{};
+      for (std::size_t i = 0; i < count; ++i) {
+        std::copy_n(pixel_moments(start + i).begin(), size, work.begin());
+        estimate_b0<float>(std::span<Complex<float>>(work.data(), size), params_.relative_bias);
+        for (int j = 0; j < size; ++j) {
+          re_scratch[j][i] = work[j].real();
+          im_scratch[j][i] = work[j].imag();
+        }
+      }
+      for (int j = 0; j < size; ++j) {
+        re[j] = std::span<const float>(re_scratch[j].data(), count);
+        im[j] = std::span<const float>(im_scratch[j].data(), count);
+      }
+    } else {
+      for (int j = 0; j < size; ++j) {
+        re[j] = moments.re[j].subspan(start, count);
+        if (j > 0) im[j] = moments.im[j].subspan(start, count);
+      }
+    }
+    // (b) Eq. 2 models and, in the same pass, whether B − ε·b₀·I is positive definite.
+    const std::span<MeseModel<float>> tile_models(models.data(), count);
+    const std::span<std::uint8_t> tile_shifted =
+        params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
+                           : std::span<std::uint8_t>();
+    mese_prepare_batch(m, re, im, params_.relative_bias, tile_shifted, tile_models);
+    for (std::size_t i = 0; i < count; ++i) {
+      PixelResult& r = results[i];
+      r = PixelResult{};
+      skip[i] = 1;
+      biased[i] = 0;
+      const auto input = pixel_moments(start + i);
+      bool finite = true;
+      for (const auto& z : input)
+        finite = finite && std::isfinite(z.real()) && std::isfinite(z.imag());
+      if (!finite) {
+        r.status = PixelStatus::invalid_measurement;
+        continue;
+      }
+      // (c) the no-signal test of solve_mese on the (estimated) b₀.
+      const float b0 = re[0][i];
+      if (!(b0 > params_.min_amplitude) || !(b0 > 0.0f)) {
+        r.status = PixelStatus::no_signal;
+        continue;
+      }
+      r.amplitude = b0;
+      // (d) Sec. 4.3: bias only where λ_min ≥ ε·b₀ is not proven: neither by the Levinson test
+      // of the batch pass nor by solve_mese's O(m) bound λ_min ≥ q₀/(Σ|q_k|)² (same order of
+      // tests as solve_mese, so the same pixels are biased).
+      MeseModel<float>& model = models[i];
+      if (params_.apply_bias && !shifted_positive[i]) {
+        bool proven = false;
+        if (model.status == PixelStatus::ok) {
+          const float epsilon = params_.relative_bias * b0;
+          float q_sum = 0;
+          for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
+          proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
+        }
+        if (!proven) {
+          std::array<Complex<float>, kMaxSize> work{};
+          for (int j = 0; j < size; ++j)
+            work[j] = Complex<float>(re[j][i], j > 0 ? im[j][i] : 0.0f);
+          const std::span<Complex<float>> copy(work.data(), size);
+          if (bias<float>(copy, params_.relative_bias, params_.bias_mode).changed) {
+            biased[i] = 1;
+            model = mese_prepare<float>(std::span<const Complex<float>>(copy));
+          }
+          r.amplitude = work[0].real();
+        }
+      }
+      if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
+        r.status = model.status;
+        continue;
+      }
+      skip[i] = 0;
+    }
+    // (e) first peaks, minima of consecutive pixels sharing SIMD lanes.
+    mese_range_fast_batch(tile_models, mese_range_options_,
+                          std::span<MeseRange<float>>(ranges.data(), count));
+    for (std::size_t i = 0; i < count; ++i) {
+      PixelResult& r = results[i];
+      const std::size_t p = start + i;
+      // (f) as solve_mese: range, peaks above the threshold, biased status, then solve_pixel's
+      // confidence and finite guard.
+      if (!skip[i]) {
+        const MeseRange<float>& peak = ranges[i];
+        r.status = peak.status;
+        if (peak.status == PixelStatus::ok || peak.status == PixelStatus::biased) {
+          r.range = peak.range_m;
+          int above = 0;
+          for (int k = 0; k < peak.peak_count; ++k)
+            above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
+          r.returns = static_cast<std::uint8_t>(above);
+          if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
+        }
+      }
+      finish(pixel_moments(p), r);
+      if (!out.range.empty()) out.range[p] = r.range;
+      if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
+      if (!out.direct.empty()) out.direct[p] = r.direct;
+      if (!out.indirect.empty()) out.indirect[p] = r.indirect;
+      if (!out.returns.empty()) out.returns[p] = r.returns;
+      if (!out.confidence.empty()) out.confidence[p] = r.confidence;
+      if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
+    }
+  }
+}
+
 PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>> b) const noexcept {
   std::array<Complex<float>, kMaxSize> moments{};
   std::copy(b.begin(), b.end(), moments.begin());
   const std::span<Complex<float>> work(moments.data(), b.size());
   if (params_.estimate_b0) estimate_b0<float>(work, params_.relative_bias);
-  const PisarenkoResult<float> fit = pisarenko<float>(work, pisarenko_options_);
+  const PisarenkoResult<float> fit = pisarenko_fast(work, pisarenko_options_);
   return first_return_of(fit);
 }
 
@@ -389,7 +535,7 @@ PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const
         r = first_return_of(decision.fit);
       } else {
         r = first_return_of(pisarenko_fit<float>(b, decision.lambda_min, decision.kernel_shift,
-                                                 decision.returns, pisarenko_options_));
+                                                 decision.returns, pisarenko_fit_options_));
       }
       break;
     case SceneModel::diffuse:

@@ -4,13 +4,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <new>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "tofpipe/core/baselines.hpp"
@@ -18,6 +21,7 @@
 #include "tofpipe/core/mese_range.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
+#include "tofpipe/core/pisarenko_fast.hpp"
 #include "tofpipe/core/pisarenko_range.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
@@ -183,13 +187,25 @@ TEST(Batch, TwoFrequencyEqualsPerPixelCalls) {
 }
 
 TEST(Batch, PisarenkoEqualsPerPixelCalls) {
+  // The solver runs the fast path (pisarenko_fast.hpp) with its default options and the
+  // no-signal level min_amplitude (0 here): bit-exact per pixel.
+  PisarenkoOptions<float> options = pisarenko_fast_default_options();
+  options.no_signal_level = 0.0f;
+  const PisarenkoRangeOptions range_options{.relative_threshold = 0.1, .base_frequency_hz = 23e6};
   for (int m : {3, 4, 8}) {
     const Tile tile = realistic_tile(m, 400, 10 + m);
     const BatchSolver solver(params_for(Method::pisarenko, m));
     Outputs out(tile.pixels.size());
     ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
     for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
-      const auto fit = pisarenko<float>(tile.pixels[p]);
+      const auto fit = pisarenko_fast(tile.pixels[p], options);
+      const auto want = pisarenko_range<float>(fit, range_options);
+      ASSERT_GE(want.direct_index, 0) << "m=" << m << " p=" << p;
+      EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status));
+      EXPECT_EQ(out.range[p], want.range_m);
+      EXPECT_EQ(out.direct[p], want.direct);
+      EXPECT_EQ(out.indirect[p], want.indirect);
+      // Sec. 5.1 spelled out: direct = first return ≥ 0.1 × the strongest, indirect = the rest.
       float strongest = 0, total = 0;
       for (int k = 0; k < fit.count; ++k) {
         strongest = std::max(strongest, fit.weight[k]);
@@ -199,7 +215,6 @@ TEST(Batch, PisarenkoEqualsPerPixelCalls) {
       for (int k = 0; k < fit.count && first < 0; ++k)
         if (fit.weight[k] >= 0.1f * strongest && fit.weight[k] > 0) first = k;
       ASSERT_GE(first, 0);
-      EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(fit.status));
       EXPECT_FLOAT_EQ(out.range[p], float(phase_to_range(fit.phase[first], 23e6)));
       EXPECT_EQ(out.direct[p], fit.weight[first]);
       EXPECT_NEAR(out.indirect[p], total - fit.weight[first], 1e-6f * total);
@@ -241,6 +256,15 @@ PixelResult mese_reference(std::vector<Cf> b) {
   return r;
 }
 
+// run() takes MESE pixels in tiles through mese_prepare_batch + mese_range_fast_batch; the batch
+// Newton refinement packs several pixels' minima into SIMD lanes and may take one more step than
+// the per-pixel mese_range_fast (mese_range.hpp), so the peak phase agrees to rounding of that
+// refinement, not bit-exactly. 2e-5 rad ≈ 20 µm at 23 MHz: far below any ToF noise floor, and
+// ~100× the float resolution of a phase near 2π it still resolves a wrong-peak choice (metres).
+constexpr double kMeseBatchPhaseTolerance = 2e-5;  // [rad]
+constexpr float kMeseBatchRangeTolerance =
+    float(kMeseBatchPhaseTolerance * 299792458.0 / (4.0 * 3.14159265358979323846 * 23e6));  // [m]
+
 TEST(Batch, MeseEqualsPerPixelCalls) {
   for (int m : {3, 4, 8}) {
     const Tile tile = realistic_tile(m, 400, 20 + m);
@@ -251,12 +275,69 @@ TEST(Batch, MeseEqualsPerPixelCalls) {
     for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
       const PixelResult want = mese_reference(tile.pixels[p]);
       EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << "m=" << m << " p=" << p;
-      EXPECT_EQ(out.range[p], want.range);
+      EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << "m=" << m << " p=" << p;
       EXPECT_EQ(out.amplitude[p], want.amplitude);
       ok += want.status == PixelStatus::ok || want.status == PixelStatus::biased;
     }
     EXPECT_GT(ok, 390);
   }
+}
+
+TEST(Batch, MeseBatchAgreesWithSolvePixel) {
+  // Every MESE option through the tiled path against solve_pixel: partial last tile (400 =
+  // 3·128 + 16), NaN / dark / indefinite pixels mixed in, estimated b₀, no biasing, a no-signal
+  // level, confidence.
+  std::vector<BatchParams> configs;
+  for (int m : {3, 4, 8}) {
+    BatchParams p = params_for(Method::mese, m);
+    configs.push_back(p);
+    p.estimate_b0 = true;
+    configs.push_back(p);
+    p = params_for(Method::mese, m);
+    p.apply_bias = false;
+    p.min_amplitude = 0.5f;
+    configs.push_back(p);
+    p = params_for(Method::mese, m);
+    p.compute_confidence = true;
+    p.bias_mode = BiasMode::scale_harmonics;
+    configs.push_back(p);
+  }
+  int compared = 0, not_identical = 0;
+  double worst_rad = 0;
+  for (const auto& params : configs) {
+    Tile tile = realistic_tile(params.m, 400, 31 + params.m);
+    for (std::size_t p = 0; p < tile.pixels.size(); p += 37) {
+      auto& b = tile.pixels[p];
+      if (p % 3 == 0) b[1] = Cf(std::numeric_limits<float>::quiet_NaN(), 0.0f);
+      if (p % 3 == 1) std::fill(b.begin(), b.end(), Cf(0.0f, 0.0f));
+      if (p % 3 == 2) b[0] = Cf(0.1f * std::abs(b[1]), 0.0f);  // |b₁| > b₀: B indefinite
+    }
+    tile.build_soa();
+    const BatchSolver solver(params);
+    Outputs out(tile.pixels.size());
+    ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+    for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      const PixelResult want = solver.solve_pixel(tile.pixels[p]);
+      const std::string where = "m=" + std::to_string(params.m) + " p=" + std::to_string(p) +
+                                " estimate_b0=" + std::to_string(params.estimate_b0) +
+                                " apply_bias=" + std::to_string(params.apply_bias);
+      ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
+      EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << where;
+      EXPECT_EQ(out.amplitude[p], want.amplitude) << where;
+      EXPECT_EQ(out.returns[p], want.returns) << where;
+      EXPECT_EQ(out.direct[p], want.direct) << where;
+      EXPECT_EQ(out.indirect[p], want.indirect) << where;
+      // Confidence is evaluated at the reported range: smooth in it, so the same tolerance scale.
+      EXPECT_NEAR(out.confidence[p], want.confidence, 1e-3f) << where;
+      worst_rad = std::max(worst_rad, std::abs(double(out.range[p]) - want.range) /
+                                          (kMeseBatchRangeTolerance / kMeseBatchPhaseTolerance));
+      not_identical += out.range[p] != want.range;
+      compared += want.returns > 0;
+    }
+  }
+  EXPECT_GT(compared, 3000);
+  std::printf("MESE batch vs solve_pixel: %d of %d ranges not bit-identical, worst %.3g rad\n",
+              not_identical, compared, worst_rad);
 }
 
 TEST(Batch, MeseRangeOfOneReturnPlusUniformIsExact) {

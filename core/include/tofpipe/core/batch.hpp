@@ -115,6 +115,9 @@ struct PixelResult {
 
 class BatchSolver {
  public:
+  /// Pixels per tile of the MESE batch path (stack scratch of run(), ≈ 40 KiB).
+  static constexpr std::size_t kMeseTilePixels = 128;
+
   BatchSolver() = default;
   /// = prepare(params).
   explicit BatchSolver(const BatchParams& params);
@@ -127,7 +130,10 @@ class BatchSolver {
   bool run(const MomentSpans& moments, const BatchOutputs& outputs) const noexcept;
 
   /// One pixel, b[0..m] (b.size() must be m + 1; else bad_parameter). run() is exactly this
-  /// per pixel.
+  /// per pixel, except for Method::mese: run() takes tiles of kMeseTilePixels through the SIMD
+  /// batch pair mese_prepare_batch + mese_range_fast_batch, whose Newton refinement of the peaks
+  /// may round differently from the per-pixel mese_range_fast (peak phase within ~1e-5 rad;
+  /// batch_test states the tolerance); statuses, returns and amplitudes are the same.
   PixelResult solve_pixel(std::span<const Complex<float>> b) const noexcept;
 
   /// Number of pixels of a MomentSpans (0 when the shapes are inconsistent).
@@ -143,6 +149,8 @@ class BatchSolver {
   PixelResult solve_mese(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_pisarenko(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_adaptive(std::span<const Complex<float>> b) const noexcept;
+  void run_mese(const MomentSpans& moments, std::size_t n, const BatchOutputs& out) const noexcept;
+  void finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept;
   PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
   float confidence_at(std::span<const Complex<float>> b, float phase_rad) const noexcept;
 
@@ -150,7 +158,9 @@ class BatchSolver {
   bool prepared_ = false;
   std::optional<TwoFrequencyUnwrapper> unwrapper_;
   TwoDiracParams<float> two_dirac_params_;
-  PisarenkoOptions<float> pisarenko_options_;
+  PisarenkoOptions<float> pisarenko_options_;  // pisarenko_fast (Method::pisarenko)
+  // Adaptive's K-return pisarenko_fit (no fast variant): the reference options.
+  PisarenkoOptions<float> pisarenko_fit_options_;
   float meters_per_radian_ = 0;  // c / (4π f) [m/rad]
   MeseRangeOptions mese_range_options_;
   PisarenkoRangeOptions pisarenko_range_options_;
