@@ -361,10 +361,10 @@ TEST(MeseTest, CumulativeFrameSumsToB0) {
 // ---- known answers -----------------------------------------------------------------------------
 
 TEST(MeseTest, KnownAnswerVectors) {
-  std::string about;
+  std::string about, error;
   const auto records =
-      testing::read_vectors(std::string(TOFPIPE_VECTORS_DIR) + "/moments.jsonl", about);
-  ASSERT_FALSE(records.empty()) << "cannot read " << TOFPIPE_VECTORS_DIR << "/moments.jsonl";
+      testing::read_vectors(std::string(TOFPIPE_VECTORS_DIR) + "/moments.jsonl", about, error);
+  ASSERT_FALSE(records.empty()) << error;
   // The file must state the convention this code implements.
   ASSERT_NE(about.find("exp(+i j phi)"), std::string::npos) << about;
   ASSERT_NE(about.find("1/(2 pi)"), std::string::npos) << about;

@@ -6,12 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <cstdlib>
-#include <fstream>
 #include <functional>
 #include <random>
 #include <string>
 #include <vector>
+
+#include "vectors.hpp"
 
 namespace tofpipe::core::testing {
 
@@ -124,70 +124,24 @@ struct VectorRecord {
   double lambda_min = 0;
 };
 
-/// Minimal reader for this file's flat records: finds "key": and parses a number, a list of numbers
-/// or a list of [re, im] pairs after it.
-inline std::vector<double> json_numbers_after(const std::string& line, const std::string& key,
-                                              bool& found) {
-  std::vector<double> out;
-  const auto at = line.find("\"" + key + "\":");
-  found = at != std::string::npos;
-  if (!found) return out;
-  std::size_t i = at + key.size() + 3;
-  int depth = 0;
-  while (i < line.size()) {
-    const char ch = line[i];
-    if (ch == '[') {
-      ++depth;
-      ++i;
-    } else if (ch == ']') {
-      --depth;
-      ++i;
-      if (depth <= 0) break;
-    } else if (ch == ',' || ch == ' ') {
-      ++i;
-      if (depth == 0 && ch == ',') break;
-    } else if (ch == '}') {
-      break;
-    } else {
-      char* end = nullptr;
-      const double v = std::strtod(line.c_str() + i, &end);
-      if (end == line.c_str() + i) break;  // not a number (string/bool)
-      out.push_back(v);
-      i = static_cast<std::size_t>(end - line.c_str());
-      if (depth == 0) break;
-    }
-  }
-  return out;
-}
-
-inline std::vector<VectorRecord> read_vectors(const std::string& path, std::string& about) {
-  std::ifstream in(path);
+/// The records of moments.jsonl through the shared JSON-lines reader (vectors.hpp); `about` gets
+/// the first line's convention statement, `error` names file and line if the file is unreadable.
+inline std::vector<VectorRecord> read_vectors(const std::string& path, std::string& about,
+                                              std::string& error) {
+  const std::vector<JsonValue> lines = read_json_lines(path, error);
   std::vector<VectorRecord> records;
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    if (first) {
-      about = line;
-      first = false;
-      continue;
-    }
-    if (line.empty()) continue;
+  if (lines.empty()) return records;
+  if (lines.front().has("about")) about = lines.front().at("about").string;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const JsonValue& v = lines[i];
     VectorRecord r;
-    bool found = false;
-    const auto kind_at = line.find("\"kind\": \"");
-    if (kind_at != std::string::npos) {
-      const auto start = kind_at + 9;
-      r.kind = line.substr(start, line.find('"', start) - start);
-    }
-    const auto m = json_numbers_after(line, "m", found);
-    r.m = found && !m.empty() ? static_cast<int>(m[0]) : 0;
-    const auto b = json_numbers_after(line, "b", found);
-    for (std::size_t i = 0; i + 1 < b.size(); i += 2) r.b.emplace_back(b[i], b[i + 1]);
-    r.mese_phi = json_numbers_after(line, "mese_phi", found);
-    r.mese_density = json_numbers_after(line, "mese_density", found);
-    const auto lambda = json_numbers_after(line, "lambda_min", found);
-    r.lambda_min = found && !lambda.empty() ? lambda[0] : 0;
-    r.positive_definite = line.find("\"positive_definite\": true") != std::string::npos;
+    r.kind = v.at("kind").string;
+    r.m = static_cast<int>(v.at("m").number);
+    r.b = v.at("b").complexes();
+    if (v.has("mese_phi")) r.mese_phi = v.at("mese_phi").numbers();
+    if (v.has("mese_density")) r.mese_density = v.at("mese_density").numbers();
+    r.positive_definite = v.at("positive_definite").boolean;
+    r.lambda_min = v.at("lambda_min").number;
     records.push_back(std::move(r));
   }
   return records;

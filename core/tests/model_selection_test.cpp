@@ -33,22 +33,6 @@ void add_noise(std::vector<cd>& b, double sigma, std::mt19937& rng) {
 
 /// Garbage moments: random magnitudes over 1e-30..1e30 (float-safe 1e-18..1e18), random signs
 /// of b0, exact zeros, a few huge harmonics — the inputs a broken sensor can produce.
-template <class T>
-std::vector<Complex<T>> garbage(std::mt19937& rng, int m) {
-  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
-                                              sizeof(T) >= 8 ? 30.0 : 18.0);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  std::uniform_int_distribution<int> pick(0, 5);
-  const double level = std::pow(10.0, expo(rng));
-  std::vector<Complex<T>> b(m + 1);
-  for (int j = 0; j <= m; ++j) {
-    const int kind = pick(rng);
-    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
-    b[j] = Complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
-  }
-  return b;
-}
-
 struct Tally {
   int right = 0, total = 0;
   double rate() const { return total ? double(right) / total : 0; }
@@ -225,7 +209,7 @@ TEST(Fuzz, SelectModelNeverProducesNaN) {
   std::mt19937 rng(36);
   for (int trial = 0; trial < 3000; ++trial) {
     const int m = 1 + trial % kMaxOrder;
-    const auto b = garbage<float>(rng, m);
+    const auto b = testing::garbage<float>(rng, m);
     ModelSelectionOptions<float> options;
     options.noise_sigma = trial % 3 == 0 ? 0.0f : std::abs(b[0].real()) * 0.01f;
     const auto d = select_model<float>(b, options);

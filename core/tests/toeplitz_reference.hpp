@@ -139,4 +139,22 @@ inline std::vector<cd> sparse_moments(int m, std::span<const double> phases,
   return b;
 }
 
+/// Adversarial moments for "never NaN, never a crash" tests: magnitudes from 1e-30 to 1e30
+/// (1e±18 in float), some zero, some 1e3 × the rest, not necessarily valid.
+template <class T>
+std::vector<std::complex<T>> garbage(std::mt19937& rng, int m) {
+  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
+                                              sizeof(T) >= 8 ? 30.0 : 18.0);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 5);
+  const double level = std::pow(10.0, expo(rng));
+  std::vector<std::complex<T>> b(m + 1);
+  for (int j = 0; j <= m; ++j) {
+    const int kind = pick(rng);
+    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
+    b[j] = std::complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
+  }
+  return b;
+}
+
 }  // namespace tofpipe::core::testing

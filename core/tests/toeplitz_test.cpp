@@ -41,22 +41,6 @@ std::vector<std::complex<float>> to_float(const std::vector<cd>& b) {
 
 /// Garbage moments: random magnitudes over 1e-30..1e30 (float-safe 1e-18..1e18), random signs
 /// of b0, exact zeros, a few huge harmonics — the inputs a broken sensor can produce.
-template <class T>
-std::vector<Complex<T>> garbage(std::mt19937& rng, int m) {
-  std::uniform_real_distribution<double> expo(sizeof(T) >= 8 ? -30.0 : -18.0,
-                                              sizeof(T) >= 8 ? 30.0 : 18.0);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  std::uniform_int_distribution<int> pick(0, 5);
-  const double level = std::pow(10.0, expo(rng));
-  std::vector<Complex<T>> b(m + 1);
-  for (int j = 0; j <= m; ++j) {
-    const int kind = pick(rng);
-    const double mag = kind == 0 ? 0.0 : kind == 1 ? level * 1e3 : level;
-    b[j] = Complex<T>(T(mag * unit(rng)), j == 0 ? T(0) : T(mag * unit(rng)));
-  }
-  return b;
-}
-
 TEST(Levinson, PredictorAndQSolveTheDenseSystem) {
   std::mt19937 rng(1);
   for (int m = 1; m <= kMaxOrder; ++m) {
@@ -318,8 +302,8 @@ TEST(Fuzz, EigenAndBiasNeverProduceNaN) {
   std::mt19937 rng(9);
   for (int trial = 0; trial < 3000; ++trial) {
     const int m = 1 + trial % kMaxOrder;
-    auto bf = garbage<float>(rng, m);
-    auto bd = garbage<double>(rng, m);
+    auto bf = testing::garbage<float>(rng, m);
+    auto bd = testing::garbage<double>(rng, m);
     const auto ef = min_eigen<float>(bf);
     const auto ed = min_eigen<double>(bd);
     ASSERT_TRUE(std::isfinite(ef.lambda) && std::isfinite(ed.lambda)) << trial;
