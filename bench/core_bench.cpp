@@ -4,6 +4,12 @@
 //     realistic moments (1–3 sparse returns + a uniform part + Gaussian noise, SNR ≈ 100:1).
 //     Counters: px_per_s, ns_per_px, x_naive (cost relative to the naive phase measured in the
 //     same process run, on the same m).
+//     BM_Batch/mese runs tiles of BatchSolver::kMeseTilePixels through the SIMD batch pair,
+//     BM_Batch/pisarenko runs pisarenko_fast per pixel (both incl. the solver's bias / no-signal
+//     logic and output writes).
+//   * BM_MeseBatchPair/<m>: mese_prepare_batch (with the B − εb₀I test) + mese_range_fast_batch
+//     alone, in tiles of kMeseTilePixels like the solver, on the raw (unbiased) moments, px/s.
+//   * BM_PisarenkoRangeFast/<m>: pisarenko_range_fast per pixel (AoS moments), px/s.
 //   * BM_FourBucketNaive: raw quads → moment → naive range (the cheapest possible decoder).
 //   * BM_MeseDensity/<m>/<N>: MESE dense density evaluation, samples/s (B's MeseFrameEvaluator).
 //   * BM_DopplerPair: 0°/90° heterodyne/homodyne pairs → velocity, pixels/s.
@@ -25,6 +31,8 @@
 #include "tofpipe/core/batch.hpp"
 #include "tofpipe/core/doppler.hpp"
 #include "tofpipe/core/mese.hpp"
+#include "tofpipe/core/mese_range.hpp"
+#include "tofpipe/core/pisarenko_fast.hpp"
 
 namespace tofpipe::core {
 namespace {
@@ -171,6 +179,56 @@ void BM_Batch(benchmark::State& state, Method method, bool confidence) {
   state.counters["naive_ns_per_px"] = naive_ns;
 }
 
+void BM_MeseBatchPair(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  constexpr std::size_t kTile = BatchSolver::kMeseTilePixels;
+  const Tile& tile = realistic_tile(m);
+  const MeseRangeOptions options{.relative_threshold = 0.1, .base_frequency_hz = kBaseFrequency};
+  std::vector<MeseModel<float>> models(kTile);
+  std::vector<MeseRange<float>> ranges(kTile);
+  std::vector<std::uint8_t> shifted_positive(kTile);
+  const float relative_bias = float(kDefaultRelativeBias);
+  for (auto _ : state) {
+    for (std::size_t start = 0; start < kTilePixels; start += kTile) {
+      std::array<std::span<const float>, kMaxSize> re{}, im{};
+      for (int j = 0; j <= m; ++j) {
+        re[j] = std::span<const float>(tile.re[j]).subspan(start, kTile);
+        im[j] = std::span<const float>(tile.im[j]).subspan(start, kTile);
+      }
+      mese_prepare_batch(m, re, im, relative_bias, shifted_positive, models);
+      mese_range_fast_batch(models, options, ranges);
+      benchmark::DoNotOptimize(ranges.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  const double pixels = double(state.iterations()) * kTilePixels;
+  state.SetItemsProcessed(static_cast<std::int64_t>(pixels));
+  state.counters["px_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsRate);
+}
+
+void BM_PisarenkoRangeFast(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  const Tile& tile = realistic_tile(m);
+  std::vector<std::array<Complex<float>, kMaxSize>> pixels(kTilePixels);
+  for (std::size_t p = 0; p < kTilePixels; ++p)
+    for (int j = 0; j <= m; ++j) pixels[p][j] = {tile.re[j][p], tile.im[j][p]};
+  const PisarenkoRangeOptions options{.relative_threshold = 0.1,
+                                      .base_frequency_hz = kBaseFrequency};
+  const PisarenkoOptions<float> estimator = pisarenko_fast_default_options();
+  std::vector<float> range(kTilePixels);
+  for (auto _ : state) {
+    for (std::size_t p = 0; p < kTilePixels; ++p)
+      range[p] = pisarenko_range_fast(std::span<const Complex<float>>(pixels[p].data(), m + 1),
+                                      options, estimator)
+                     .range_m;
+    benchmark::DoNotOptimize(range.data());
+    benchmark::ClobberMemory();
+  }
+  const double pixels_done = double(state.iterations()) * kTilePixels;
+  state.SetItemsProcessed(static_cast<std::int64_t>(pixels_done));
+  state.counters["px_per_s"] = benchmark::Counter(pixels_done, benchmark::Counter::kIsRate);
+}
+
 void BM_FourBucketNaive(benchmark::State& state) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(0.0f, 1000.0f);
@@ -257,6 +315,11 @@ void register_all() {
         ->Arg(3)
         ->Arg(4);
   }
+  benchmark::RegisterBenchmark("BM_MeseBatchPair", BM_MeseBatchPair)->Arg(3)->Arg(4)->Arg(8);
+  benchmark::RegisterBenchmark("BM_PisarenkoRangeFast", BM_PisarenkoRangeFast)
+      ->Arg(3)
+      ->Arg(4)
+      ->Arg(8);
   benchmark::RegisterBenchmark("BM_FourBucketNaive", BM_FourBucketNaive);
   benchmark::RegisterBenchmark("BM_MeseDensity", BM_MeseDensity)
       ->Args({3, 1024})

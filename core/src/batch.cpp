@@ -175,6 +175,10 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
     run_mese(moments, n, out);
     return true;
   }
+  if (params_.method == Method::adaptive) {
+    run_adaptive(moments, n, out);
+    return true;
+  }
   const int size = params_.m + 1;
   std::array<Complex<float>, kMaxSize> b{};
   for (std::size_t p = 0; p < n; ++p) {
@@ -328,13 +332,47 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   return r;
 }
 
-void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
-                           const BatchOutputs& out) const noexcept {
-  // solve_mese per pixel, reorganised per tile so that the two O(m²) stages run 16 pixels per
-  // SIMD pass (mese_prepare_batch, mese_range_fast_batch). Stack scratch: no allocation.
+namespace {
+
+// Pixel p of SoA moments as b[0..m] in `b`; b₀ is real by definition (h is real), an imaginary
+// part there is ignored.
+std::span<const Complex<float>> gather_pixel(const std::array<std::span<const float>, kMaxSize>& re,
+                                             const std::array<std::span<const float>, kMaxSize>& im,
+                                             int size, std::size_t p,
+                                             std::array<Complex<float>, kMaxSize>& b) noexcept {
+  b[0] = Complex<float>(re[0][p], 0.0f);
+  for (int j = 1; j < size; ++j) b[j] = Complex<float>(re[j][p], im[j][p]);
+  return std::span<const Complex<float>>(b.data(), size);
+}
+
+bool all_finite(std::span<const Complex<float>> b) noexcept {
+  bool finite = true;
+  for (const auto& z : b) finite = finite && std::isfinite(z.real()) && std::isfinite(z.imag());
+  return finite;
+}
+
+void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) noexcept {
+  if (!out.range.empty()) out.range[p] = r.range;
+  if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
+  if (!out.direct.empty()) out.direct[p] = r.direct;
+  if (!out.indirect.empty()) out.indirect[p] = r.indirect;
+  if (!out.returns.empty()) out.returns[p] = r.returns;
+  if (!out.confidence.empty()) out.confidence[p] = r.confidence;
+  if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
+}
+
+}  // namespace
+
+void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& input_re,
+                            const std::array<std::span<const float>, kMaxSize>& input_im,
+                            std::span<PixelResult> results) const noexcept {
+  // solve_mese for up to kMeseTilePixels pixels (without solve_pixel's confidence and finite
+  // guard: finish()), reorganised so that the two O(m²) stages run 16 pixels per SIMD pass
+  // (mese_prepare_batch, mese_range_fast_batch). Stack scratch: no allocation.
   constexpr std::size_t kTile = kMeseTilePixels;
   const int m = params_.m;
   const int size = m + 1;
+  const std::size_t count = std::min(kTile, results.size());
   std::array<std::array<float, kTile>, kMaxSize> re_scratch;  // estimate_b0 only
   std::array<std::array<float, kTile>, kMaxSize> im_scratch;
   std::array<std::uint8_t, kTile> shifted_positive;
@@ -342,122 +380,178 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
   std::array<std::uint8_t, kTile> skip;  // result already final (invalid, no signal, bad model)
   std::array<MeseModel<float>, kTile> models;
   std::array<MeseRange<float>, kTile> ranges;
+  std::array<Complex<float>, kMaxSize> b{};
+  // (a) the moments the MESE sees: the caller's spans, or a copy with b₀ estimated.
+  std::array<std::span<const float>, kMaxSize> re{}, im{};
+  if (params_.estimate_b0) {
+    std::array<Complex<float>, kMaxSize> work{};
+    for (std::size_t i = 0; i < count; ++i) {
+      std::copy_n(gather_pixel(input_re, input_im, size, i, b).begin(), size, work.begin());
+      estimate_b0<float>(std::span<Complex<float>>(work.data(), size), params_.relative_bias);
+      for (int j = 0; j < size; ++j) {
+        re_scratch[j][i] = work[j].real();
+        im_scratch[j][i] = work[j].imag();
+      }
+    }
+    for (int j = 0; j < size; ++j) {
+      re[j] = std::span<const float>(re_scratch[j].data(), count);
+      im[j] = std::span<const float>(im_scratch[j].data(), count);
+    }
+  } else {
+    for (int j = 0; j < size; ++j) {
+      re[j] = input_re[j].first(count);
+      if (j > 0) im[j] = input_im[j].first(count);
+    }
+  }
+  // (b) Eq. 2 models and, in the same pass, whether B − ε·b₀·I is positive definite.
+  const std::span<MeseModel<float>> tile_models(models.data(), count);
+  const std::span<std::uint8_t> tile_shifted =
+      params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
+                         : std::span<std::uint8_t>();
+  mese_prepare_batch(m, re, im, params_.relative_bias, tile_shifted, tile_models);
+  for (std::size_t i = 0; i < count; ++i) {
+    PixelResult& r = results[i];
+    r = PixelResult{};
+    skip[i] = 1;
+    biased[i] = 0;
+    if (!all_finite(gather_pixel(input_re, input_im, size, i, b))) {
+      r.status = PixelStatus::invalid_measurement;  // as solve_pixel, before any method
+      continue;
+    }
+    // (c) the no-signal test of solve_mese on the (estimated) b₀.
+    const float b0 = re[0][i];
+    if (!(b0 > params_.min_amplitude) || !(b0 > 0.0f)) {
+      r.status = PixelStatus::no_signal;
+      continue;
+    }
+    r.amplitude = b0;
+    // (d) Sec. 4.3: bias only where λ_min ≥ ε·b₀ is not proven, neither by the Levinson test of
+    // the batch pass nor by solve_mese's O(m) bound λ_min ≥ q₀/(Σ|q_k|)²: the same two proofs
+    // as solve_mese, so the same pixels are biased.
+    MeseModel<float>& model = models[i];
+    if (params_.apply_bias && !shifted_positive[i]) {
+      bool proven = false;
+      if (model.status == PixelStatus::ok) {
+        const float epsilon = params_.relative_bias * b0;
+        float q_sum = 0;
+        for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
+        proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
+      }
+      if (!proven) {
+        std::array<Complex<float>, kMaxSize> work{};
+        for (int j = 0; j < size; ++j) work[j] = Complex<float>(re[j][i], j > 0 ? im[j][i] : 0.0f);
+        const std::span<Complex<float>> copy(work.data(), size);
+        if (bias<float>(copy, params_.relative_bias, params_.bias_mode).changed) {
+          biased[i] = 1;
+          model = mese_prepare<float>(std::span<const Complex<float>>(copy));
+        }
+        r.amplitude = work[0].real();
+      }
+    }
+    if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
+      r.status = model.status;
+      continue;
+    }
+    skip[i] = 0;
+  }
+  // (e) first peaks, the minima of consecutive pixels sharing SIMD lanes.
+  mese_range_fast_batch(tile_models, mese_range_options_,
+                        std::span<MeseRange<float>>(ranges.data(), count));
+  // (f) as solve_mese: range, peaks above the threshold, biased status.
+  for (std::size_t i = 0; i < count; ++i) {
+    if (skip[i]) continue;
+    PixelResult& r = results[i];
+    const MeseRange<float>& peak = ranges[i];
+    r.status = peak.status;
+    if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) continue;
+    r.range = peak.range_m;
+    int above = 0;
+    for (int k = 0; k < peak.peak_count; ++k)
+      above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
+    r.returns = static_cast<std::uint8_t>(above);
+    if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
+  }
+}
+
+void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
+                           const BatchOutputs& out) const noexcept {
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int size = params_.m + 1;
   std::array<PixelResult, kTile> results;
   std::array<Complex<float>, kMaxSize> b{};
-  const auto pixel_moments = [&](std::size_t p) {
-    // b₀ is real by definition (h is real); an imaginary part there is ignored.
-    b[0] = Complex<float>(moments.re[0][p], 0.0f);
-    for (int j = 1; j < size; ++j) b[j] = Complex<float>(moments.re[j][p], moments.im[j][p]);
-    return std::span<const Complex<float>>(b.data(), size);
-  };
   for (std::size_t start = 0; start < n; start += kTile) {
     const std::size_t count = std::min(kTile, n - start);
-    // (a) the moments the MESE sees: the caller's spans, or a copy with b₀ estimated.
     std::array<std::span<const float>, kMaxSize> re{}, im{};
-    if (params_.estimate_b0) {
-      std::array<Complex<float>, kMaxSize> work{};
-      for (std::size_t i = 0; i < count; ++i) {
-        std::copy_n(pixel_moments(start + i).begin(), size, work.begin());
-        estimate_b0<float>(std::span<Complex<float>>(work.data(), size), params_.relative_bias);
+    for (int j = 0; j < size; ++j) {
+      re[j] = moments.re[j].subspan(start, count);
+      if (j > 0) im[j] = moments.im[j].subspan(start, count);
+    }
+    mese_tile(re, im, std::span<PixelResult>(results.data(), count));
+    for (std::size_t i = 0; i < count; ++i) {
+      finish(gather_pixel(re, im, size, i, b), results[i]);
+      write_output(out, start + i, results[i]);
+    }
+  }
+}
+
+void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
+                               const BatchOutputs& out) const noexcept {
+  // solve_adaptive per pixel, except that the diffuse pixels of a tile are gathered (SoA) and
+  // take the MESE batch path together (mese_tile).
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int size = params_.m + 1;
+  std::array<PixelResult, kTile> results;
+  std::array<PixelResult, kTile> diffuse_results;
+  std::array<PixelStatus, kTile> diffuse_decision_status;
+  std::array<std::uint16_t, kTile> diffuse_index;
+  std::array<std::array<float, kTile>, kMaxSize> diffuse_re;
+  std::array<std::array<float, kTile>, kMaxSize> diffuse_im;
+  std::array<Complex<float>, kMaxSize> b{};
+  for (std::size_t start = 0; start < n; start += kTile) {
+    const std::size_t count = std::min(kTile, n - start);
+    std::array<std::span<const float>, kMaxSize> re{}, im{};
+    for (int j = 0; j < size; ++j) {
+      re[j] = moments.re[j].subspan(start, count);
+      if (j > 0) im[j] = moments.im[j].subspan(start, count);
+    }
+    std::size_t diffuse = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto pixel = gather_pixel(re, im, size, i, b);
+      results[i] = PixelResult{};
+      if (!all_finite(pixel)) {
+        results[i].status = PixelStatus::invalid_measurement;
+        continue;
+      }
+      const ModelDecision<float> decision = decide_model(pixel);
+      if (decision.model == SceneModel::diffuse) {
+        diffuse_index[diffuse] = static_cast<std::uint16_t>(i);
+        diffuse_decision_status[diffuse] = decision.status;
         for (int j = 0; j < size; ++j) {
-          re_scratch[j][i] = work[j].real();
-          im_scratch[j][i] = work[j].imag();
+          diffuse_re[j][diffuse] = pixel[j].real();
+          diffuse_im[j][diffuse] = pixel[j].imag();
         }
-      }
-      for (int j = 0; j < size; ++j) {
-        re[j] = std::span<const float>(re_scratch[j].data(), count);
-        im[j] = std::span<const float>(im_scratch[j].data(), count);
-      }
-    } else {
-      for (int j = 0; j < size; ++j) {
-        re[j] = moments.re[j].subspan(start, count);
-        if (j > 0) im[j] = moments.im[j].subspan(start, count);
+        ++diffuse;
+      } else {
+        results[i] = adaptive_result(pixel, decision, PixelResult{});
       }
     }
-    // (b) Eq. 2 models and, in the same pass, whether B − ε·b₀·I is positive definite.
-    const std::span<MeseModel<float>> tile_models(models.data(), count);
-    const std::span<std::uint8_t> tile_shifted =
-        params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
-                           : std::span<std::uint8_t>();
-    mese_prepare_batch(m, re, im, params_.relative_bias, tile_shifted, tile_models);
-    for (std::size_t i = 0; i < count; ++i) {
-      PixelResult& r = results[i];
-      r = PixelResult{};
-      skip[i] = 1;
-      biased[i] = 0;
-      const auto input = pixel_moments(start + i);
-      bool finite = true;
-      for (const auto& z : input)
-        finite = finite && std::isfinite(z.real()) && std::isfinite(z.imag());
-      if (!finite) {
-        r.status = PixelStatus::invalid_measurement;
-        continue;
+    if (diffuse > 0) {
+      std::array<std::span<const float>, kMaxSize> dre{}, dim{};
+      for (int j = 0; j < size; ++j) {
+        dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
+        dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
       }
-      // (c) the no-signal test of solve_mese on the (estimated) b₀.
-      const float b0 = re[0][i];
-      if (!(b0 > params_.min_amplitude) || !(b0 > 0.0f)) {
-        r.status = PixelStatus::no_signal;
-        continue;
+      mese_tile(dre, dim, std::span<PixelResult>(diffuse_results.data(), diffuse));
+      ModelDecision<float> decision;
+      decision.model = SceneModel::diffuse;
+      for (std::size_t k = 0; k < diffuse; ++k) {
+        decision.status = diffuse_decision_status[k];
+        results[diffuse_index[k]] = adaptive_result({}, decision, diffuse_results[k]);
       }
-      r.amplitude = b0;
-      // (d) Sec. 4.3: bias only where λ_min ≥ ε·b₀ is not proven: neither by the Levinson test
-      // of the batch pass nor by solve_mese's O(m) bound λ_min ≥ q₀/(Σ|q_k|)² (same order of
-      // tests as solve_mese, so the same pixels are biased).
-      MeseModel<float>& model = models[i];
-      if (params_.apply_bias && !shifted_positive[i]) {
-        bool proven = false;
-        if (model.status == PixelStatus::ok) {
-          const float epsilon = params_.relative_bias * b0;
-          float q_sum = 0;
-          for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
-          proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
-        }
-        if (!proven) {
-          std::array<Complex<float>, kMaxSize> work{};
-          for (int j = 0; j < size; ++j)
-            work[j] = Complex<float>(re[j][i], j > 0 ? im[j][i] : 0.0f);
-          const std::span<Complex<float>> copy(work.data(), size);
-          if (bias<float>(copy, params_.relative_bias, params_.bias_mode).changed) {
-            biased[i] = 1;
-            model = mese_prepare<float>(std::span<const Complex<float>>(copy));
-          }
-          r.amplitude = work[0].real();
-        }
-      }
-      if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
-        r.status = model.status;
-        continue;
-      }
-      skip[i] = 0;
     }
-    // (e) first peaks, minima of consecutive pixels sharing SIMD lanes.
-    mese_range_fast_batch(tile_models, mese_range_options_,
-                          std::span<MeseRange<float>>(ranges.data(), count));
     for (std::size_t i = 0; i < count; ++i) {
-      PixelResult& r = results[i];
-      const std::size_t p = start + i;
-      // (f) as solve_mese: range, peaks above the threshold, biased status, then solve_pixel's
-      // confidence and finite guard.
-      if (!skip[i]) {
-        const MeseRange<float>& peak = ranges[i];
-        r.status = peak.status;
-        if (peak.status == PixelStatus::ok || peak.status == PixelStatus::biased) {
-          r.range = peak.range_m;
-          int above = 0;
-          for (int k = 0; k < peak.peak_count; ++k)
-            above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
-          r.returns = static_cast<std::uint8_t>(above);
-          if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
-        }
-      }
-      finish(pixel_moments(p), r);
-      if (!out.range.empty()) out.range[p] = r.range;
-      if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
-      if (!out.direct.empty()) out.direct[p] = r.direct;
-      if (!out.indirect.empty()) out.indirect[p] = r.indirect;
-      if (!out.returns.empty()) out.returns[p] = r.returns;
-      if (!out.confidence.empty()) out.confidence[p] = r.confidence;
-      if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
+      finish(gather_pixel(re, im, size, i, b), results[i]);
+      write_output(out, start + i, results[i]);
     }
   }
 }
@@ -511,13 +605,26 @@ float BatchSolver::confidence_at(std::span<const Complex<float>> b,
   return std::clamp(bounds.lower / bounds.upper, 0.0f, 1.0f);
 }
 
-PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const noexcept {
+ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b) const noexcept {
   // "Model no more than a scene needs": the cheapest model that explains the data within the
-  // noise (A's select_model, from the Toeplitz spectrum), then that model's range.
+  // noise (A's select_model, from the Toeplitz spectrum).
   ModelSelectionOptions<float> options;
   // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
   options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
-  const ModelDecision<float> decision = select_model<float>(b, options);
+  return select_model<float>(b, options);
+}
+
+PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const noexcept {
+  const ModelDecision<float> decision = decide_model(b);
+  return adaptive_result(b, decision,
+                         decision.model == SceneModel::diffuse ? solve_mese(b) : PixelResult{});
+}
+
+PixelResult BatchSolver::adaptive_result(std::span<const Complex<float>> b,
+                                         const ModelDecision<float>& decision,
+                                         const PixelResult& diffuse_result) const noexcept {
+  // The decided model's range; `diffuse_result` is solve_mese(b) (or its batch equivalent) and
+  // is only used for diffuse pixels, `b` only for the others.
   PixelResult r;
   switch (decision.model) {
     case SceneModel::no_signal:
@@ -539,7 +646,7 @@ PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const
       }
       break;
     case SceneModel::diffuse:
-      r = solve_mese(b);
+      r = diffuse_result;
       break;
   }
   if (r.status == PixelStatus::ok && decision.status != PixelStatus::ok)

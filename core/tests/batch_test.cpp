@@ -283,10 +283,10 @@ TEST(Batch, MeseEqualsPerPixelCalls) {
   }
 }
 
-TEST(Batch, MeseBatchAgreesWithSolvePixel) {
+TEST(Batch, TiledMeseAgreesWithSolvePixel) {
   // Every MESE option through the tiled path against solve_pixel: partial last tile (400 =
-  // 3·128 + 16), NaN / dark / indefinite pixels mixed in, estimated b₀, no biasing, a no-signal
-  // level, confidence.
+  // 3·128 + 16), NaN / dark / indefinite / diffuse pixels mixed in, estimated b₀, no biasing, a
+  // no-signal level, confidence; and adaptive, whose diffuse pixels take the same path.
   std::vector<BatchParams> configs;
   for (int m : {3, 4, 8}) {
     BatchParams p = params_for(Method::mese, m);
@@ -301,8 +301,14 @@ TEST(Batch, MeseBatchAgreesWithSolvePixel) {
     p.compute_confidence = true;
     p.bias_mode = BiasMode::scale_harmonics;
     configs.push_back(p);
+    p = params_for(Method::adaptive, m);
+    p.noise_sigma = 0.01;  // realistic_tile's noise per component
+    configs.push_back(p);
+    p.estimate_b0 = true;
+    p.compute_confidence = true;
+    configs.push_back(p);
   }
-  int compared = 0, not_identical = 0;
+  int compared = 0, not_identical = 0, adaptive_diffuse = 0;
   double worst_rad = 0;
   for (const auto& params : configs) {
     Tile tile = realistic_tile(params.m, 400, 31 + params.m);
@@ -312,6 +318,11 @@ TEST(Batch, MeseBatchAgreesWithSolvePixel) {
       if (p % 3 == 1) std::fill(b.begin(), b.end(), Cf(0.0f, 0.0f));
       if (p % 3 == 2) b[0] = Cf(0.1f * std::abs(b[1]), 0.0f);  // |b₁| > b₀: B indefinite
     }
+    for (std::size_t p = 5; p < tile.pixels.size(); p += 4) {
+      // Wrapped Gaussian of width 1 rad at 0.01·p rad (diffuse for adaptive): e^{ijμ} e^{−j²/2}.
+      for (int j = 0; j <= params.m; ++j)
+        tile.pixels[p][j] = Cf(std::polar(std::exp(-0.5 * j * j), j * 0.01 * double(p)));
+    }
     tile.build_soa();
     const BatchSolver solver(params);
     Outputs out(tile.pixels.size());
@@ -320,7 +331,8 @@ TEST(Batch, MeseBatchAgreesWithSolvePixel) {
       const PixelResult want = solver.solve_pixel(tile.pixels[p]);
       const std::string where = "m=" + std::to_string(params.m) + " p=" + std::to_string(p) +
                                 " estimate_b0=" + std::to_string(params.estimate_b0) +
-                                " apply_bias=" + std::to_string(params.apply_bias);
+                                " apply_bias=" + std::to_string(params.apply_bias) + " " +
+                                std::string(to_string(params.method));
       ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
       EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << where;
       EXPECT_EQ(out.amplitude[p], want.amplitude) << where;
@@ -333,9 +345,16 @@ TEST(Batch, MeseBatchAgreesWithSolvePixel) {
                                           (kMeseBatchRangeTolerance / kMeseBatchPhaseTolerance));
       not_identical += out.range[p] != want.range;
       compared += want.returns > 0;
+      if (params.method == Method::adaptive) {
+        ModelSelectionOptions<float> options;
+        options.noise_sigma = float(params.noise_sigma * std::sqrt(2.0));
+        adaptive_diffuse +=
+            select_model<float>(tile.pixels[p], options).model == SceneModel::diffuse;
+      }
     }
   }
   EXPECT_GT(compared, 3000);
+  EXPECT_GT(adaptive_diffuse, 300);  // the adaptive configs did exercise the tiled MESE path
   std::printf("MESE batch vs solve_pixel: %d of %d ranges not bit-identical, worst %.3g rad\n",
               not_identical, compared, worst_rad);
 }
@@ -411,7 +430,13 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
     } else if (decision.model == SceneModel::diffuse) {
       want = mese.solve_pixel(tile.pixels[p]);
     }
-    EXPECT_EQ(out.range[p], want.range) << "pixel " << p;
+    if (decision.model == SceneModel::diffuse) {
+      // run() takes diffuse pixels through the tiled MESE batch path (see
+      // kMeseBatchPhaseTolerance).
+      EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << "pixel " << p;
+    } else {
+      EXPECT_EQ(out.range[p], want.range) << "pixel " << p;
+    }
     if (p % 3 == 0) {
       EXPECT_NEAR(out.range[p], phase_to_range(0.5 + 0.01 * p, 23e6), 0.02);
     }

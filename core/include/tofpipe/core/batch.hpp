@@ -26,6 +26,7 @@
 #include "tofpipe/core/baselines.hpp"
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/mese_range.hpp"
+#include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/pisarenko.hpp"
 #include "tofpipe/core/pisarenko_range.hpp"
 #include "tofpipe/core/status.hpp"
@@ -130,10 +131,11 @@ class BatchSolver {
   bool run(const MomentSpans& moments, const BatchOutputs& outputs) const noexcept;
 
   /// One pixel, b[0..m] (b.size() must be m + 1; else bad_parameter). run() is exactly this
-  /// per pixel, except for Method::mese: run() takes tiles of kMeseTilePixels through the SIMD
-  /// batch pair mese_prepare_batch + mese_range_fast_batch, whose Newton refinement of the peaks
-  /// may round differently from the per-pixel mese_range_fast (peak phase within ~1e-5 rad;
-  /// batch_test states the tolerance); statuses, returns and amplitudes are the same.
+  /// per pixel, except for the MESE of Method::mese and of adaptive's diffuse pixels: run() takes
+  /// those in tiles of kMeseTilePixels through the SIMD batch pair mese_prepare_batch +
+  /// mese_range_fast_batch, whose Newton refinement of the peaks may round differently from the
+  /// per-pixel mese_range_fast (peak phase within ~1e-5 rad; batch_test states the tolerance);
+  /// statuses, returns and amplitudes are the same.
   PixelResult solve_pixel(std::span<const Complex<float>> b) const noexcept;
 
   /// Number of pixels of a MomentSpans (0 when the shapes are inconsistent).
@@ -149,7 +151,16 @@ class BatchSolver {
   PixelResult solve_mese(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_pisarenko(std::span<const Complex<float>> b) const noexcept;
   PixelResult solve_adaptive(std::span<const Complex<float>> b) const noexcept;
+  ModelDecision<float> decide_model(std::span<const Complex<float>> b) const noexcept;
+  PixelResult adaptive_result(std::span<const Complex<float>> b,
+                              const ModelDecision<float>& decision,
+                              const PixelResult& diffuse_result) const noexcept;
+  void mese_tile(const std::array<std::span<const float>, kMaxSize>& re,
+                 const std::array<std::span<const float>, kMaxSize>& im,
+                 std::span<PixelResult> results) const noexcept;
   void run_mese(const MomentSpans& moments, std::size_t n, const BatchOutputs& out) const noexcept;
+  void run_adaptive(const MomentSpans& moments, std::size_t n,
+                    const BatchOutputs& out) const noexcept;
   void finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept;
   PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
   float confidence_at(std::span<const Complex<float>> b, float phase_rad) const noexcept;
