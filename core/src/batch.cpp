@@ -375,7 +375,7 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
   const std::size_t count = std::min(kTile, results.size());
   std::array<std::array<float, kTile>, kMaxSize> re_scratch;  // estimate_b0 only
   std::array<std::array<float, kTile>, kMaxSize> im_scratch;
-  std::array<std::uint8_t, kTile> shifted_positive;
+  std::array<std::uint8_t, kTile> shifted_positive{};
   std::array<std::uint8_t, kTile> biased;
   std::array<std::uint8_t, kTile> skip;  // result already final (invalid, no signal, bad model)
   std::array<MeseModel<float>, kTile> models;
