@@ -409,6 +409,11 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
       params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
                          : std::span<std::uint8_t>();
   mese_prepare_batch(m, re, im, params_.relative_bias, tile_shifted, tile_models);
+  // Pixels whose λ_min ≥ ε·b₀ is not proven, gathered for one SIMD bias pass (bias_batch).
+  std::array<std::array<Complex<float>, kMaxSize>, kTile> bias_pixels;
+  std::array<BiasResult<float>, kTile> bias_results;
+  std::array<std::uint16_t, kTile> bias_index;
+  std::size_t to_bias = 0;
   for (std::size_t i = 0; i < count; ++i) {
     PixelResult& r = results[i];
     r = PixelResult{};
@@ -425,10 +430,11 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
       continue;
     }
     r.amplitude = b0;
+    skip[i] = 0;  // decided after (d)
     // (d) Sec. 4.3: bias only where λ_min ≥ ε·b₀ is not proven, neither by the Levinson test of
     // the batch pass nor by solve_mese's O(m) bound λ_min ≥ q₀/(Σ|q_k|)²: the same two proofs
     // as solve_mese, so the same pixels are biased.
-    MeseModel<float>& model = models[i];
+    const MeseModel<float>& model = models[i];
     if (params_.apply_bias && !shifted_positive[i]) {
       bool proven = false;
       if (model.status == PixelStatus::ok) {
@@ -438,21 +444,30 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
         proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
       }
       if (!proven) {
-        std::array<Complex<float>, kMaxSize> work{};
+        auto& work = bias_pixels[to_bias];
         for (int j = 0; j < size; ++j) work[j] = Complex<float>(re[j][i], j > 0 ? im[j][i] : 0.0f);
-        const std::span<Complex<float>> copy(work.data(), size);
-        if (bias<float>(copy, params_.relative_bias, params_.bias_mode).changed) {
-          biased[i] = 1;
-          model = mese_prepare<float>(std::span<const Complex<float>>(copy));
-        }
-        r.amplitude = work[0].real();
+        bias_index[to_bias++] = static_cast<std::uint16_t>(i);
       }
     }
-    if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
-      r.status = model.status;
-      continue;
+  }
+  bias_batch(m, std::span<std::array<Complex<float>, kMaxSize>>(bias_pixels.data(), to_bias),
+             params_.relative_bias, params_.bias_mode,
+             std::span<BiasResult<float>>(bias_results.data(), to_bias));
+  for (std::size_t k = 0; k < to_bias; ++k) {
+    const std::size_t i = bias_index[k];
+    if (bias_results[k].changed) {
+      biased[i] = 1;
+      models[i] = mese_prepare<float>(std::span<const Complex<float>>(bias_pixels[k].data(), size));
     }
-    skip[i] = 0;
+    results[i].amplitude = bias_pixels[k][0].real();
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    if (skip[i]) continue;
+    const MeseModel<float>& model = models[i];
+    if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
+      results[i].status = model.status;
+      skip[i] = 1;
+    }
   }
   // (e) first peaks, the minima of consecutive pixels sharing SIMD lanes.
   mese_range_fast_batch(tile_models, mese_range_options_,

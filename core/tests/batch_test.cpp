@@ -265,6 +265,20 @@ constexpr double kMeseBatchPhaseTolerance = 2e-5;  // [rad]
 constexpr float kMeseBatchRangeTolerance =
     float(kMeseBatchPhaseTolerance * 299792458.0 / (4.0 * 3.14159265358979323846 * 23e6));  // [m]
 
+// Biased pixels: run() solves λ_min(A₀) of the pixels to bias 16 at a time (bias_batch), repeating
+// bias<float>'s iteration per lane; the vectorised recursion contracts multiply-adds into FMAs
+// differently from the scalar one, so b₀ := ε − λ_min(A₀) agrees to the float eigen solve's
+// resolution (a few ε_float·‖B‖, bias_batch_test), not bit-exactly. Every other pixel's amplitude
+// is compared exactly.
+constexpr float kBiasedAmplitudeTolerance = 1e-5f;  // relative to the biased b₀
+
+void expect_amplitude(float got, const PixelResult& want, const std::string& where) {
+  if (want.status == PixelStatus::biased)
+    EXPECT_NEAR(got, want.amplitude, kBiasedAmplitudeTolerance * want.amplitude) << where;
+  else
+    EXPECT_EQ(got, want.amplitude) << where;
+}
+
 TEST(Batch, MeseEqualsPerPixelCalls) {
   for (int m : {3, 4, 8}) {
     const Tile tile = realistic_tile(m, 400, 20 + m);
@@ -276,7 +290,8 @@ TEST(Batch, MeseEqualsPerPixelCalls) {
       const PixelResult want = mese_reference(tile.pixels[p]);
       EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << "m=" << m << " p=" << p;
       EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << "m=" << m << " p=" << p;
-      EXPECT_EQ(out.amplitude[p], want.amplitude);
+      expect_amplitude(out.amplitude[p], want,
+                       "m=" + std::to_string(m) + " p=" + std::to_string(p));
       ok += want.status == PixelStatus::ok || want.status == PixelStatus::biased;
     }
     EXPECT_GT(ok, 390);
@@ -335,7 +350,7 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
                                 std::string(to_string(params.method));
       ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
       EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << where;
-      EXPECT_EQ(out.amplitude[p], want.amplitude) << where;
+      expect_amplitude(out.amplitude[p], want, where);
       EXPECT_EQ(out.returns[p], want.returns) << where;
       EXPECT_EQ(out.direct[p], want.direct) << where;
       EXPECT_EQ(out.indirect[p], want.indirect) << where;

@@ -116,7 +116,7 @@ struct PixelResult {
 
 class BatchSolver {
  public:
-  /// Pixels per tile of the MESE batch path (stack scratch of run(): ≈ 41 KiB, adaptive ≈ 57 KiB).
+  /// Pixels per tile of the MESE batch path (stack scratch of run(): ≈ 53 KiB, adaptive ≈ 69 KiB).
   static constexpr std::size_t kMeseTilePixels = 128;
 
   BatchSolver() = default;

@@ -111,6 +111,18 @@ template <class T>
 BiasResult<T> bias(std::span<Complex<T>> b, T relative_epsilon = T(kDefaultRelativeBias),
                    BiasMode mode = BiasMode::raise_b0) noexcept;
 
+/// Pixels per SIMD pass of bias_batch (lanes of a GCC vector).
+inline constexpr int kBiasBatchLanes = 16;
+
+/// bias<float>(b, relative_epsilon, mode) for every pixel of `pixels` (b[0..m] each, in place),
+/// results[i] for pixels[i]. The eigen solve λ_min(A₀) runs kBiasBatchLanes pixels per Levinson
+/// pass (bias_batch.cpp); each lane repeats min_eigen's bracket iteration on its own numbers, so
+/// results equal bias<float>'s up to rounding of the vectorised recursion. Returns false (nothing
+/// done) for m outside 0..kMaxOrder or results.size() != pixels.size().
+bool bias_batch(int m, std::span<std::array<Complex<float>, kMaxSize>> pixels,
+                float relative_epsilon, BiasMode mode,
+                std::span<BiasResult<float>> results) noexcept;
+
 /// Estimate b0 when it was not measured (Sec. 4.3): b0 = ε − λ_min(A₀), A₀ = B with zero
 /// diagonal, with ε = relative_epsilon · (−λ_min(A₀)) — the uniform part is a fixed fraction of
 /// the harmonics' own scale, so b0 = (1 + relative_epsilon)·(−λ_min(A₀)) and λ_min(B) = ε
