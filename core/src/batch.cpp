@@ -179,6 +179,10 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
     run_adaptive(moments, n, out);
     return true;
   }
+  if (params_.method == Method::pisarenko) {
+    run_pisarenko(moments, n, out);
+    return true;
+  }
   const int size = params_.m + 1;
   std::array<Complex<float>, kMaxSize> b{};
   for (std::size_t p = 0; p < n; ++p) {
@@ -505,6 +509,57 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
     for (std::size_t i = 0; i < count; ++i) {
       finish(gather_pixel(re, im, size, i, b), results[i]);
       write_output(out, start + i, results[i]);
+    }
+  }
+}
+
+void BatchSolver::run_pisarenko(const MomentSpans& moments, std::size_t n,
+                                const BatchOutputs& out) const noexcept {
+  // solve_pixel per pixel, except that the estimates of a tile come from pisarenko_fast_batch
+  // (the same solve as solve_pisarenko's pisarenko_fast, 16 pixels per SIMD pass). The moments
+  // are gathered into tile scratch (b₀'s imaginary part dropped as in run(); estimate_b0 applied
+  // as solve_pisarenko does).
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int size = params_.m + 1;
+  std::array<std::array<float, kTile>, kMaxSize> re_scratch;
+  std::array<std::array<float, kTile>, kMaxSize> im_scratch;
+  std::array<PisarenkoResult<float>, kTile> fits;
+  std::array<bool, kTile> finite{};
+  std::array<Complex<float>, kMaxSize> b{};
+  std::array<Complex<float>, kMaxSize> work{};
+  for (std::size_t start = 0; start < n; start += kTile) {
+    const std::size_t count = std::min(kTile, n - start);
+    std::array<std::span<const float>, kMaxSize> re{}, im{};
+    for (int j = 0; j < size; ++j) {
+      re[j] = moments.re[j].subspan(start, count);
+      if (j > 0) im[j] = moments.im[j].subspan(start, count);
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      std::copy_n(gather_pixel(re, im, size, i, b).begin(), size, work.begin());
+      finite[i] = all_finite(std::span<const Complex<float>>(work.data(), size));
+      if (finite[i] && params_.estimate_b0)
+        estimate_b0<float>(std::span<Complex<float>>(work.data(), size), params_.relative_bias);
+      for (int j = 0; j < size; ++j) {
+        re_scratch[j][i] = work[j].real();
+        im_scratch[j][i] = work[j].imag();
+      }
+    }
+    std::array<std::span<const float>, kMaxSize> tile_re{}, tile_im{};
+    for (int j = 0; j < size; ++j) {
+      tile_re[j] = std::span<const float>(re_scratch[j].data(), count);
+      tile_im[j] = std::span<const float>(im_scratch[j].data(), count);
+    }
+    pisarenko_fast_batch(params_.m, tile_re, tile_im,
+                         std::span<PisarenkoResult<float>>(fits.data(), count), pisarenko_options_);
+    for (std::size_t i = 0; i < count; ++i) {
+      PixelResult r;
+      if (finite[i]) {
+        r = first_return_of(fits[i]);
+        finish(gather_pixel(re, im, size, i, b), r);
+      } else {
+        r.status = PixelStatus::invalid_measurement;  // solve_pixel's finite check
+      }
+      write_output(out, start + i, r);
     }
   }
 }

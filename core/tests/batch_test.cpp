@@ -168,25 +168,47 @@ TEST(Batch, TwoFrequencyEqualsPerPixelCalls) {
 }
 
 TEST(Batch, PisarenkoEqualsPerPixelCalls) {
-  // The solver runs the fast path (pisarenko_fast.hpp) with its default options and the
-  // no-signal level min_amplitude (0 here): bit-exact per pixel.
+  // run() takes the tile path pisarenko_fast_batch (16 pixels per SIMD pass) with the fast
+  // path's default options and the no-signal level min_amplitude (0 here); solve_pixel runs
+  // pisarenko_fast. Same algorithm; vector and scalar code contract FMAs differently, and noisy
+  // pixels with fewer returns than m are ill-conditioned in float (pisarenko_fast moves by up to
+  // 1.2e-3 rad when b₁ changes by one ulp; pisarenko_batch_test), so: phase of the direct return
+  // within kPisarenkoBatchPhaseTolerance, weights within 5e-3 b₀, statuses and return counts equal
+  // (measured on these tiles: no status difference, see the printout).
+  constexpr double kPisarenkoBatchPhaseTolerance = 2e-3;  // [rad], docs/conventions.md Sec. 6b
+  const double meters_per_radian = kSpeedOfLight / (2.0 * kTwoPi * 23e6);
+  const double ambiguity = kTwoPi * meters_per_radian;  // [m]
   PisarenkoOptions<float> options = pisarenko_fast_default_options();
   options.no_signal_level = 0.0f;
   const PisarenkoRangeOptions range_options{.relative_threshold = 0.1, .base_frequency_hz = 23e6};
-  for (int m : {3, 4, 8}) {
+  int compared = 0, not_identical = 0;
+  double worst_rad = 0;
+  for (int m : {1, 2, 3, 4, 8}) {
     const Tile tile = realistic_tile(m, 400, 10 + m);
     const BatchSolver solver(params_for(Method::pisarenko, m));
     Outputs out(tile.pixels.size());
     ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
     for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      const std::string where = "m=" + std::to_string(m) + " p=" + std::to_string(p);
       const auto fit = pisarenko_fast(tile.pixels[p], options);
       const auto want = pisarenko_range<float>(fit, range_options);
-      ASSERT_GE(want.direct_index, 0) << "m=" << m << " p=" << p;
-      EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status));
-      EXPECT_EQ(out.range[p], want.range_m);
-      EXPECT_EQ(out.direct[p], want.direct);
-      EXPECT_EQ(out.indirect[p], want.indirect);
-      // Sec. 5.1 spelled out: direct = first return ≥ 0.1 × the strongest, indirect = the rest.
+      const PixelResult pixel = solver.solve_pixel(tile.pixels[p]);
+      ASSERT_GE(want.direct_index, 0) << where;
+      ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
+      EXPECT_EQ(pixel.status, want.status) << where;
+      EXPECT_EQ(out.returns[p], pixel.returns) << where;
+      const float b0 = tile.pixels[p][0].real();
+      const double range_error =
+          std::abs(std::remainder(double(out.range[p]) - want.range_m, ambiguity));
+      EXPECT_LE(range_error, kPisarenkoBatchPhaseTolerance * meters_per_radian) << where;
+      EXPECT_NEAR(out.direct[p], want.direct, 5e-3f * b0) << where;
+      EXPECT_NEAR(out.indirect[p], want.indirect, 5e-3f * b0) << where;
+      EXPECT_EQ(out.amplitude[p], out.direct[p]) << where;
+      worst_rad = std::max(worst_rad, range_error / meters_per_radian);
+      not_identical += out.range[p] != want.range_m;
+      ++compared;
+      // Sec. 5.1 spelled out on the per-pixel fit: direct = first return ≥ 0.1 × the strongest,
+      // indirect = the rest.
       float strongest = 0, total = 0;
       for (int k = 0; k < fit.count; ++k) {
         strongest = std::max(strongest, fit.weight[k]);
@@ -196,9 +218,55 @@ TEST(Batch, PisarenkoEqualsPerPixelCalls) {
       for (int k = 0; k < fit.count && first < 0; ++k)
         if (fit.weight[k] >= 0.1f * strongest && fit.weight[k] > 0) first = k;
       ASSERT_GE(first, 0);
-      EXPECT_FLOAT_EQ(out.range[p], float(phase_to_range(fit.phase[first], 23e6)));
-      EXPECT_EQ(out.direct[p], fit.weight[first]);
-      EXPECT_NEAR(out.indirect[p], total - fit.weight[first], 1e-6f * total);
+      EXPECT_FLOAT_EQ(pixel.range, float(phase_to_range(fit.phase[first], 23e6)));
+      EXPECT_EQ(pixel.direct, fit.weight[first]);
+      EXPECT_NEAR(pixel.indirect, total - fit.weight[first], 1e-6f * total);
+    }
+  }
+  std::printf(
+      "pisarenko tile vs solve_pixel: %d pixels, %d ranges not bit-identical, worst %.2e "
+      "rad\n",
+      compared, not_identical, worst_rad);
+}
+
+TEST(Batch, TiledPisarenkoAgreesWithSolvePixel) {
+  // Tiles with NaN, dark and indefinite pixels, estimate_b0 and the confidence: the tile path
+  // reproduces solve_pixel's statuses, returns and confidence (tolerances as above).
+  const double meters_per_radian = kSpeedOfLight / (2.0 * kTwoPi * 23e6);
+  const double ambiguity = kTwoPi * meters_per_radian;
+  for (int m : {2, 3, 5}) {
+    for (bool estimate : {false, true}) {
+      BatchParams params = params_for(Method::pisarenko, m);
+      params.estimate_b0 = estimate;
+      params.compute_confidence = true;
+      Tile tile = realistic_tile(m, 300, 77 + m);
+      for (std::size_t p = 0; p < tile.pixels.size(); p += 23) {
+        auto& b = tile.pixels[p];
+        if (p % 3 == 0) b[1] = Cf(std::numeric_limits<float>::quiet_NaN(), 0.0f);
+        if (p % 3 == 1) std::fill(b.begin(), b.end(), Cf(0.0f, 0.0f));
+        if (p % 3 == 2) b[0] = Cf(0.1f * std::abs(b[1]), 0.0f);  // |b₁| > b₀: B indefinite
+      }
+      tile.build_soa();
+      const BatchSolver solver(params);
+      Outputs out(tile.pixels.size());
+      ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+      for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+        const std::string where = "m=" + std::to_string(m) + " p=" + std::to_string(p) +
+                                  " estimate_b0=" + std::to_string(estimate);
+        const PixelResult want = solver.solve_pixel(tile.pixels[p]);
+        ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
+        EXPECT_EQ(out.returns[p], want.returns) << where;
+        const double range_error =
+            std::abs(std::remainder(double(out.range[p]) - want.range, ambiguity));
+        EXPECT_LE(range_error, 2e-3 * meters_per_radian) << where;
+        const float b0 = std::abs(tile.pixels[p][0].real()) + 1e-30f;
+        EXPECT_NEAR(out.direct[p], want.direct, 5e-3f * b0) << where;
+        EXPECT_NEAR(out.indirect[p], want.indirect, 5e-3f * b0) << where;
+        EXPECT_NEAR(out.confidence[p], want.confidence, 1e-2f) << where;
+        EXPECT_TRUE(std::isfinite(out.range[p]) && std::isfinite(out.direct[p]) &&
+                    std::isfinite(out.confidence[p]))
+            << where;
+      }
     }
   }
 }

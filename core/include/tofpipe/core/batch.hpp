@@ -136,6 +136,9 @@ class BatchSolver {
   /// mese_range_fast_batch, whose Newton refinement of the peaks may round differently from the
   /// per-pixel mese_range_fast (peak phase within ~1e-5 rad; batch_test states the tolerance);
   /// statuses, returns and amplitudes are the same.
+  /// Method::pisarenko runs in tiles of kMeseTilePixels through pisarenko_fast_batch (16 pixels
+  /// per SIMD pass, FMA contraction rounds differently from pisarenko_fast on ill-conditioned
+  /// pixels: range within 2e-3 rad × c/(4πf), amplitudes within 5e-3 b₀; batch_test states it).
   PixelResult solve_pixel(std::span<const Complex<float>> b) const noexcept;
 
   /// Number of pixels of a MomentSpans (0 when the shapes are inconsistent).
@@ -161,6 +164,8 @@ class BatchSolver {
   void run_mese(const MomentSpans& moments, std::size_t n, const BatchOutputs& out) const noexcept;
   void run_adaptive(const MomentSpans& moments, std::size_t n,
                     const BatchOutputs& out) const noexcept;
+  void run_pisarenko(const MomentSpans& moments, std::size_t n,
+                     const BatchOutputs& out) const noexcept;
   void finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept;
   PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
   float confidence_at(std::span<const Complex<float>> b, float phase_rad) const noexcept;

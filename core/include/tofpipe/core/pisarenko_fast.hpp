@@ -10,6 +10,7 @@
 // core/tests/pisarenko_fast_test.cpp.
 #pragma once
 
+#include <array>
 #include <span>
 
 #include "tofpipe/core/conventions.hpp"
@@ -41,6 +42,31 @@ PisarenkoResult<float> pisarenko_fast(
 /// pisarenko_range(pisarenko_fast(b, estimator), options): direct return, direct/indirect split.
 PisarenkoRange<float> pisarenko_range_fast(
     std::span<const Complex<float>> b, const PisarenkoRangeOptions& options = {},
+    const PisarenkoOptions<float>& estimator = pisarenko_fast_default_options()) noexcept;
+
+/// Pixels per SIMD pass of pisarenko_fast_batch (lanes of a GCC vector).
+inline constexpr int kPisarenkoBatchLanes = 16;
+
+/// pisarenko_fast() of out.size() pixels of order m from SoA moments: re[j][p], im[j][p] (j =
+/// 0..m; im[0] may be empty: b₀ is real), kPisarenkoBatchLanes pixels per pass, one per lane
+/// (docs/conventions.md Sec. 6b). Each lane follows the per-pixel algorithm; pixels off its common
+/// path (not positive definite at shift 0, repeated λ_min, unconverged bracket, rejected
+/// closed-form roots, dropped or merged returns, invalid or unusable input) and every pixel of
+/// m ≥ 4 are computed by pisarenko_fast() itself. Equal to pisarenko_fast() up to FMA-contraction
+/// rounding (pisarenko_batch_test states the tolerance). Returns the number of pixels that took
+/// the scalar path, or −1 (nothing written) when a span is shorter than out.
+/// noexcept, allocation-free, never NaN.
+int pisarenko_fast_batch(
+    int m, const std::array<std::span<const float>, kMaxSize>& re,
+    const std::array<std::span<const float>, kMaxSize>& im, std::span<PisarenkoResult<float>> out,
+    const PisarenkoOptions<float>& estimator = pisarenko_fast_default_options()) noexcept;
+
+/// pisarenko_range(pisarenko_fast_batch(...)) per pixel: out[p] is pisarenko_range_fast of pixel
+/// p; fits (≥ out.size()) receives the estimates. Returns as pisarenko_fast_batch.
+int pisarenko_range_fast_batch(
+    int m, const std::array<std::span<const float>, kMaxSize>& re,
+    const std::array<std::span<const float>, kMaxSize>& im, std::span<PisarenkoResult<float>> fits,
+    std::span<PisarenkoRange<float>> out, const PisarenkoRangeOptions& options = {},
     const PisarenkoOptions<float>& estimator = pisarenko_fast_default_options()) noexcept;
 
 }  // namespace tofpipe::core
