@@ -60,6 +60,30 @@ inline Mask vfinite(V x) noexcept {
   return vabs(x) <= std::numeric_limits<float>::max();  // false for ±inf and NaN
 }
 
+/// atan2(y, x) in lanes [rad] in [−π, π]: Cephes atanf (S. L. Moshier, Cephes Math Library,
+/// atanf.c: reduction by tan(π/8), degree-9 odd polynomial, ≈ 2e-7 relative) on min/max(|x|,
+/// |y|) ≤ 1, then the octant. atan2(±0, ±0) = 0. Replaces std::atan2 per lane, which took a
+/// quarter of the m = 3 batch time (perf, 2026-12-12).
+inline V vatan2(V y, V x) noexcept {
+  const V ax = vabs(x);
+  const V ay = vabs(y);
+  const Mask steep = ay > ax;
+  const V big = steep ? ay : ax;
+  const V small = steep ? ax : ay;
+  V t = big > 0.0f ? small / big : splat(0.0f);
+  const Mask upper = t > 0.4142135623730950f;  // tan(π/8)
+  t = upper ? (t - 1.0f) / (t + 1.0f) : t;
+  const V z = t * t;
+  V a = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z -
+         3.33329491539e-1f) *
+            z * t +
+        t;
+  a = upper ? a + 0.78539816339744831f : a;
+  a = steep ? 1.57079632679489662f - a : a;
+  a = x < 0.0f ? 3.14159265358979324f - a : a;
+  return y < 0.0f ? -a : a;
+}
+
 /// Complex lanes; the operations are those of pisarenko_fast.cpp's Cx, in the same order.
 struct CV {
   V re;
@@ -231,9 +255,10 @@ Mask closed_form_roots(const CV* c, CV* z) noexcept {
     const CV u_cubed = root - half_q;
     const V modulus = vsqrt(norm(u_cubed));
     CV u{splat(0.0f), splat(0.0f)};
+    const V third_angle = vatan2(u_cubed.im, u_cubed.re) * (1.0f / 3.0f);
     for (int l = 0; l < kLanes; ++l) {
       if (!(modulus[l] > 0.0f)) continue;
-      const float angle = std::atan2(u_cubed.im[l], u_cubed.re[l]) * (1.0f / 3.0f);
+      const float angle = third_angle[l];
       const float radius = std::cbrt(modulus[l]);
       u.re[l] = radius * std::cos(angle);
       u.im[l] = radius * std::sin(angle);
@@ -557,9 +582,7 @@ Mask estimate_lanes(const V (&re)[M + 1], const V (&im)[M + 1], V pre, Mask vali
   for (int k = 0; k < M; ++k) {
     const V radius = vsqrt(norm(root[k]));
     max_radius_deviation = vmax(max_radius_deviation, vabs(radius - 1.0f));
-    V phase{};
-    for (int l = 0; l < kLanes; ++l) phase[l] = std::atan2(root[k].im[l], root[k].re[l]);
-    r.phase[k] = wrap_phase(phase);
+    r.phase[k] = wrap_phase(vatan2(root[k].im, root[k].re));
     lanes &= (radius > 0.0f) & vfinite(radius);  // else the scalar unit from sin/cos: fall back
     r.unit[k] = {root[k].re / radius, root[k].im / radius};
     r.weight[k] = splat(0.0f);
