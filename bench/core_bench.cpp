@@ -5,8 +5,8 @@
 //     Counters: px_per_s, ns_per_px, x_naive (cost relative to the naive phase measured in the
 //     same process run, on the same m).
 //     BM_Batch/mese runs tiles of BatchSolver::kMeseTilePixels through the SIMD batch pair,
-//     BM_Batch/pisarenko runs pisarenko_fast per pixel (both incl. the solver's bias / no-signal
-//     logic and output writes).
+//     BM_Batch/pisarenko runs tiles through pisarenko_fast_batch (both incl. the solver's bias /
+//     no-signal logic and output writes).
 //   * BM_MeseBatchPair/<m>: mese_prepare_batch (with the B − εb₀I test) + mese_range_fast_batch
 //     alone, in tiles of kMeseTilePixels like the solver, on the raw (unbiased) moments, px/s.
 //   * BM_PisarenkoRangeFast/<m>: pisarenko_range_fast per pixel (AoS moments), px/s.
