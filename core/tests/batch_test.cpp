@@ -321,6 +321,19 @@ constexpr float kMeseBatchRangeTolerance =
 // is compared exactly.
 constexpr float kBiasedAmplitudeTolerance = 1e-5f;  // relative to the biased b₀
 
+// A biased pixel's peak moves with that b₀: its density is the one just made singular-ish
+// (λ_min = ε), so the range agrees to 1e-4 rad (≈ 0.1 mm at 23 MHz) rather than 2e-5. Measured
+// worst: 2.1e-6 rad at -O3, 2.2e-5 rad at -O2 (the sanitizer build contracts FMAs differently).
+constexpr double kBiasedPhaseTolerance = 1e-4;  // [rad]
+
+void expect_mese_range(float got, const PixelResult& want, const std::string& where) {
+  const double tolerance =
+      want.status == PixelStatus::biased
+          ? kMeseBatchRangeTolerance * (kBiasedPhaseTolerance / kMeseBatchPhaseTolerance)
+          : kMeseBatchRangeTolerance;
+  EXPECT_NEAR(got, want.range, tolerance) << where;
+}
+
 void expect_amplitude(float got, const PixelResult& want, const std::string& where) {
   if (want.status == PixelStatus::biased)
     EXPECT_NEAR(got, want.amplitude, kBiasedAmplitudeTolerance * want.amplitude) << where;
@@ -338,9 +351,9 @@ TEST(Batch, MeseEqualsPerPixelCalls) {
     for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
       const PixelResult want = mese_reference(tile.pixels[p]);
       EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << "m=" << m << " p=" << p;
-      EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << "m=" << m << " p=" << p;
-      expect_amplitude(out.amplitude[p], want,
-                       "m=" + std::to_string(m) + " p=" + std::to_string(p));
+      const std::string where = "m=" + std::to_string(m) + " p=" + std::to_string(p);
+      expect_mese_range(out.range[p], want, where);
+      expect_amplitude(out.amplitude[p], want, where);
       ok += want.status == PixelStatus::ok || want.status == PixelStatus::biased;
     }
     EXPECT_GT(ok, 390);
@@ -398,7 +411,7 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
                                 " apply_bias=" + std::to_string(params.apply_bias) + " " +
                                 std::string(to_string(params.method));
       ASSERT_EQ(out.status[p], static_cast<std::uint8_t>(want.status)) << where;
-      EXPECT_NEAR(out.range[p], want.range, kMeseBatchRangeTolerance) << where;
+      expect_mese_range(out.range[p], want, where);
       expect_amplitude(out.amplitude[p], want, where);
       EXPECT_EQ(out.returns[p], want.returns) << where;
       EXPECT_EQ(out.direct[p], want.direct) << where;
