@@ -45,9 +45,20 @@ pid_t start_stats_watcher(double interval_s) {
   if (n <= 0) return -1;
   self[n] = '\0';
   const std::string interval = fmt::format("{}", interval_s);
+  // Signals stay blocked across fork so none reaches the child's inherited handlers (see
+  // launcher::spawn_child); the child restores defaults, then unblocks.
+  sigset_t all, previous;
+  sigfillset(&all);
+  ::pthread_sigmask(SIG_SETMASK, &all, &previous);
   const pid_t pid = ::fork();
+  if (pid != 0) ::pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::execl(self, self, "node", "list", "--watch", "0", "--interval", interval.c_str(),
             static_cast<char*>(nullptr));
     ::_exit(127);

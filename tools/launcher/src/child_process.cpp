@@ -45,7 +45,14 @@ ChildProcess spawn_child(const std::vector<std::string>& argv,
   env.push_back(nullptr);
   const pid_t parent = ::getpid();
 
+  // Block every signal across fork: a SIGTERM that reaches the child before it has reset the
+  // launcher's handlers would run the inherited handler (set a flag) and be lost, leaving a node
+  // that only SIGKILL stops. Blocked, it stays pending until the child has default dispositions.
+  sigset_t all, previous;
+  sigfillset(&all);
+  ::pthread_sigmask(SIG_SETMASK, &all, &previous);
   const pid_t pid = ::fork();
+  if (pid != 0) ::pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (pid < 0) {
     const int err = errno;
     for (int fd : {out_pipe[0], out_pipe[1], err_pipe[0], err_pipe[1]}) ::close(fd);
@@ -55,8 +62,8 @@ ChildProcess spawn_child(const std::vector<std::string>& argv,
     ::setpgid(0, 0);
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(126);  // the launcher died between fork and prctl
-    // Default signal dispositions and an empty mask for the node (the launcher's handlers and
-    // ignored SIGPIPE must not leak into it).
+    // Default signal dispositions, then an empty mask for the node (the launcher's handlers and
+    // ignored SIGPIPE must not leak into it); a signal that arrived since fork is delivered now.
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
     ::signal(SIGPIPE, SIG_DFL);
