@@ -34,11 +34,12 @@ endif()
 # msgs/      message definitions -> generated POD headers: tofpipe::msgs
 # transport/ iceoryx zero-copy pub/sub: tofpipe::transport
 # runtime/   node base (params, logging, stats, shutdown): tofpipe::runtime
+# sim/       scenes, light transport, sensor model: tofpipe::sim
 # nodes/     one folder per node (an executable each)
 # tools/     the `tofpipe` command line (launch, topic, node, doctor, moments)
 # bench/     Google Benchmark programs
 # tests/     multi-process integration tests
-foreach(dir core msgs transport runtime nodes tools bench tests)
+foreach(dir core msgs sim transport runtime nodes tools bench tests)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
