@@ -1,1 +1,2 @@
 # Tests of tofpipe::sim, one line each (each names the equation it checks in its file comment).
+tofpipe_test(capture_plan_test capture_plan_test.cpp LIBS tofpipe::sim)
