@@ -1,0 +1,111 @@
+// The calibration node's per-frame work: RawFrames in, calibrated MomentFrames out (issue 5):
+//   1. demodulate every take (moment_demodulator.hpp: least squares per frequency, b_0 mode);
+//   2. when N takes are in: reject outlier takes, average the rest (take_averager.hpp);
+//   3. divide by the calibration table, b_j := b_j / c_j (calibration_table.hpp, seed 000 Sec.
+//      4.2); a measured b_0 := |b_0 / c_0| (|c_0| = 1: the magnitude, which the low-frequency
+//      phase of the scene's paths does not shrink to first order);
+//   4. optional masked Gaussian smoothing (σ default 0.6 px) over valid pixels;
+//   5. b_0 estimated (Sec. 4.3, core::estimate_b0) when the plan or config says so;
+//   6. validity check and biasing (Prop. 1, Sec. 4.3: core::bias_batch, λ_min ≥ ε·b_0);
+//   7. per-pixel status; never a NaN: a non-finite result is written as 0 with
+//      invalid_measurement.
+// Status precedence per pixel: outlier (every take rejected) > saturated (a bucket of a kept take
+// reached saturation_level) > invalid_measurement (non-finite, or indefinite with biasing off) >
+// no_signal (b_0 ≤ min_b0_signal) > biased (biasing changed b) > ok. Pixels that are not ok keep
+// finite calibrated moments (outlier: zeros) and are excluded from smoothing and biasing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "tofpipe/calibration/calibration_table.hpp"
+#include "tofpipe/calibration/gaussian_smoothing.hpp"
+#include "tofpipe/calibration/moment_demodulator.hpp"
+#include "tofpipe/calibration/take_averager.hpp"
+#include "tofpipe/core/status.hpp"
+#include "tofpipe/core/toeplitz.hpp"
+#include "tofpipe/msgs/moment_frame.hpp"
+#include "tofpipe/msgs/raw_frame.hpp"
+
+namespace tofpipe::calibration {
+
+enum class B0Mode : std::uint8_t {
+  measured,   ///< from the plan's frequency_index-0 quads (low frequency or unmodulated)
+  estimated,  ///< core::estimate_b0 (Sec. 4.3); the plan's b_0 quads, if any, are ignored
+};
+
+struct CalibrationConfig {
+  std::uint32_t m = 0;  ///< harmonics output, 1..plan m; 0 = the plan's m
+  B0Mode b0 = B0Mode::measured;
+  std::uint32_t takes = 1;  ///< N takes averaged per output frame, 1..kMaxTakes
+  TakeAveragingParams averaging{};
+  float smoothing_sigma_px = 0.6f;  ///< Gaussian σ [px]; 0 = off
+  bool apply_bias = true;           ///< bias indefinite pixels (else: invalid_measurement)
+  float relative_bias = float(core::kDefaultRelativeBias);  ///< ε / b_0 (Sec. 6: 4e-3)
+  core::BiasMode bias_mode = core::BiasMode::raise_b0;
+  float min_b0_signal = 1.0f;  ///< b_0 at or below this is no_signal [DN]
+};
+
+enum class PushResult : std::uint8_t {
+  collecting,     ///< take stored, waiting for more
+  frame_ready,    ///< `out` holds a new calibrated MomentFrame
+  size_mismatch,  ///< frame size differs from the prepared one (take dropped)
+  plan_mismatch,  ///< the frame's quads differ from the prepared plan (take dropped; re-prepare)
+};
+
+/// What the last output frame contained.
+struct FrameStatistics {
+  std::array<std::uint32_t, 11> status_counts{};  ///< per core::PixelStatus value
+  TakeRejection rejection;
+  std::uint32_t count(core::PixelStatus s) const noexcept { return status_counts[std::size_t(s)]; }
+};
+
+class CalibrationPipeline {
+ public:
+  /// Validates everything (config fields, the plan, the table: validate() and compatibility) and
+  /// allocates the take buffers. Throws std::invalid_argument naming field and value.
+  void prepare(const CalibrationConfig& config, CalibrationTable table,
+               std::span<const msgs::QuadSettings> quads, std::uint32_t width,
+               std::uint32_t height);
+
+  /// One raw frame (one take). When the N-th take arrives, writes `out`. noexcept and
+  /// allocation-free; `out` is only touched on frame_ready.
+  PushResult push(const msgs::RawFrame& raw, msgs::MomentFrame& out) noexcept;
+
+  /// Drops the takes collected so far (e.g. after a plan change upstream).
+  void reset() noexcept { collected_ = 0; }
+
+  const MomentPlan& plan() const noexcept { return demodulator_.plan(); }
+  const CalibrationTable& table() const noexcept { return table_; }
+  const CalibrationConfig& config() const noexcept { return config_; }
+  std::uint32_t output_order() const noexcept { return m_; }
+  const FrameStatistics& last_statistics() const noexcept { return statistics_; }
+
+ private:
+  void calibrate(msgs::MomentFrame& out) noexcept;
+
+  static constexpr std::size_t kBiasTile = 256;  // pixels per bias_batch call
+
+  CalibrationConfig config_;
+  CalibrationTable table_;
+  MomentDemodulator demodulator_;
+  TakeAverager averager_;
+  GaussianSmoother smoother_;
+  std::vector<DemodulatedFrame> takes_;
+  DemodulatedFrame mean_;
+  std::vector<std::uint8_t> status_;
+  std::vector<std::uint8_t> valid_;
+  std::vector<std::array<core::Complex<float>, core::kMaxSize>> bias_pixels_;
+  std::vector<core::BiasResult<float>> bias_results_;
+  std::vector<std::uint32_t> bias_index_;
+  std::uint32_t m_ = 0;
+  std::uint32_t collected_ = 0;
+  std::uint64_t output_sequence_ = 0;
+  msgs::Header first_header_{};
+  FrameStatistics statistics_;
+  bool prepared_ = false;
+};
+
+}  // namespace tofpipe::calibration

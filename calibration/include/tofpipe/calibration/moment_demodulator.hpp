@@ -1,0 +1,71 @@
+// Raw quads → uncalibrated complex moments per pixel (seed 000 Sec. 3.1, seed 002 Eqs. 3–5):
+// each frequency's quads through its least-squares weights (moment_plan.hpp), b_0 from the
+// plan's zeroth-moment mode, the ambient level and a saturation mask.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "tofpipe/calibration/moment_plan.hpp"
+#include "tofpipe/msgs/raw_frame.hpp"
+
+namespace tofpipe::calibration {
+
+/// Demodulated (not yet calibrated) moments of one take, planar structure of arrays:
+///   Re b_j(pixel) = re[j·pixels + pixel], j = 0..m (same for im).
+/// b_0: low_frequency → the complex moment at the low frequency; unmodulated → on − off (real);
+/// estimated → 0. All values in [DN].
+struct DemodulatedFrame {
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::uint32_t m = 0;
+  std::vector<float> re;                ///< (m+1)·pixels [DN]
+  std::vector<float> im;                ///< (m+1)·pixels [DN]
+  std::vector<float> ambient;           ///< a per pixel: ambient + DC (incl. black level) [DN]
+  std::vector<std::uint8_t> saturated;  ///< 1 if any bucket used was ≥ saturation_level
+
+  /// Sizes every plane (setup time; allocates). Values are zeroed.
+  void allocate(std::uint32_t width, std::uint32_t height, std::uint32_t m);
+  std::size_t pixel_count() const noexcept { return std::size_t(width) * height; }
+  std::span<float> re_plane(std::uint32_t j) noexcept {
+    return {re.data() + j * pixel_count(), pixel_count()};
+  }
+  std::span<float> im_plane(std::uint32_t j) noexcept {
+    return {im.data() + j * pixel_count(), pixel_count()};
+  }
+  std::span<const float> re_plane(std::uint32_t j) const noexcept {
+    return {re.data() + j * pixel_count(), pixel_count()};
+  }
+  std::span<const float> im_plane(std::uint32_t j) const noexcept {
+    return {im.data() + j * pixel_count(), pixel_count()};
+  }
+};
+
+enum class DemodulationResult : std::uint8_t {
+  ok = 0,
+  size_mismatch,  ///< the frame's width/height differ from the plan's (or the output's)
+  plan_mismatch,  ///< the frame's quads differ from the analysed plan (a new plan: re-prepare)
+};
+
+class MomentDemodulator {
+ public:
+  /// Analyses the plan (throws std::invalid_argument, see analyse_plan).
+  void prepare(std::span<const msgs::QuadSettings> quads, std::uint32_t width,
+               std::uint32_t height);
+  /// Convenience: the plan of this frame's quads and size.
+  void prepare(const msgs::RawFrame& layout);
+
+  /// Demodulates one raw frame into `out` (which must be allocated for the plan's size and m).
+  /// noexcept, allocation-free.
+  DemodulationResult demodulate(const msgs::RawFrame& raw, DemodulatedFrame& out) const noexcept;
+
+  const MomentPlan& plan() const noexcept { return plan_; }
+  bool prepared() const noexcept { return prepared_; }
+
+ private:
+  MomentPlan plan_;
+  bool prepared_ = false;
+};
+
+}  // namespace tofpipe::calibration
