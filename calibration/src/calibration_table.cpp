@@ -208,7 +208,10 @@ TableReport CalibrationTable::validate(const TableLimits& limits) const {
     for (std::uint32_t j = 1; j <= m && !dead; ++j) {
       if (j == ref) continue;
       const float g = std::abs(factor(j, p));
-      if (g < limits.min_relative_gain * median_gain[j]) {
+      if (!(g >= limits.min_gain)) {
+        dead = true;
+        problem(j, fmt::format("|c{}| = {:.4g} < {} (dead: no modulation)", j, g, limits.min_gain));
+      } else if (g < limits.min_relative_gain * median_gain[j]) {
         dead = true;
         problem(j, fmt::format("|c{}| = {:.4g} < {} × median {:.4g} (dead: no modulation)", j, g,
                                limits.min_relative_gain, median_gain[j]));

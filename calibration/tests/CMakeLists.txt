@@ -1,2 +1,5 @@
 # Calibration tests: one line each.
 tofpipe_test(moment_demodulator_test moment_demodulator_test.cpp LIBS tofpipe::calibration GTest::gmock)
+tofpipe_test(take_averager_test take_averager_test.cpp LIBS tofpipe::calibration)
+tofpipe_test(gaussian_smoothing_test gaussian_smoothing_test.cpp LIBS tofpipe::calibration)
+tofpipe_test(calibration_table_test calibration_table_test.cpp LIBS tofpipe::calibration OpenEXR::OpenEXR GTest::gmock)

@@ -48,6 +48,8 @@ struct TableLimits {
   float min_relative_gain = 0.1f;
   /// |c_j| above this × the median: dead (a broken or dark reference) [1].
   float max_relative_gain = 10.0f;
+  /// |c_j| below this is dead whatever the median (a table that is zero everywhere) [1].
+  float min_gain = 1e-3f;
   /// | |c_ref| − 1 | above this: not normalised (dead pixel recorded as 0, or a corrupt file) [1].
   float normalisation_tolerance = 1e-3f;
   std::size_t max_examples = 10;
