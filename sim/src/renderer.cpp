@@ -43,7 +43,6 @@ namespace {
 
 constexpr std::uint32_t kMaxMirrorBounces = 2;       // camera side and light side each [1]
 constexpr std::uint32_t kFogSamples = 64;            // stratified samples per pixel and light [1]
-constexpr double kFogNearM = 0.1;                    // no scattering closer to the camera [m]
 constexpr std::uint32_t kMinIndirectSamples = 64;    // before the noise target is tested [1]
 constexpr std::uint32_t kIndirectBatch = 32;         // samples between noise tests [1]
 constexpr std::uint32_t kZeroIndirectSamples = 256;  // all zero after these: nothing to find [1]
@@ -142,6 +141,7 @@ struct Renderer::Impl {
   std::optional<TransientCube> cube;
   std::uint8_t cube_light = 0;
   RenderStatistics stats;
+  std::uint32_t thread_count = 0;
 
   // Per render().
   double time_s = 0;
@@ -346,7 +346,7 @@ void Renderer::Impl::fog_segment(const glm::dvec3& origin, const glm::dvec3& d, 
   // Single scattering: L_fog = ∫ σ_s p_HG(cos) · P/d_l² · e^{−σ_t (d_l + t)} V dt  [a.u.],
   // path length d_l + t. Stratified in t (uniform, or ∝ 1/t² for a light at the camera, whose
   // own 1/d_l² then cancels).
-  const double t0 = kFogNearM;
+  const double t0 = kFogNearClipM;
   if (!(t_end > t0)) return;
   const MediumSpec& m = *scene.medium;
   for (std::size_t li = 0; li < lights.size(); ++li) {
@@ -726,9 +726,9 @@ Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
-const RenderStatistics& Renderer::statistics() const noexcept {
-  return impl_->stats;
-}
+const RenderStatistics& Renderer::statistics() const noexcept { return impl_->stats; }
+
+void Renderer::set_thread_count(std::uint32_t threads) noexcept { impl_->thread_count = threads; }
 
 void Renderer::render(double time_s, TransientImage& out, const ProgressCallback& progress) {
   Impl& im = *impl_;
@@ -776,8 +776,9 @@ void Renderer::render(double time_s, TransientImage& out, const ProgressCallback
       wake.notify_one();
     }
   };
-  const std::uint32_t threads =
-      std::clamp<std::uint32_t>(std::thread::hardware_concurrency(), 1u, std::min(16u, h));
+  const std::uint32_t threads = std::clamp<std::uint32_t>(
+      im.thread_count ? im.thread_count : std::thread::hardware_concurrency(), 1u,
+      std::min(64u, h));
   std::vector<std::thread> pool;
   pool.reserve(threads);
   for (std::uint32_t i = 0; i < threads; ++i) pool.emplace_back(worker);

@@ -160,9 +160,10 @@ TransientCube read_npy(const std::string& path) {
 }
 
 void write_npy(const std::string& path, const TransientCube& cube) {
-  std::string header =
-      format_text("{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, {}), }", cube.height,
-                  cube.width, cube.bins);
+  // Built by concatenation: format_text would take the dict's braces for placeholders.
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                       std::to_string(cube.height) + ", " + std::to_string(cube.width) + ", " +
+                       std::to_string(cube.bins) + "), }";
   // Magic (6) + version (2) + length (2) + header + '\n' padded to a multiple of 64 bytes.
   const std::size_t unpadded = 10 + header.size() + 1;
   header.append((64 - unpadded % 64) % 64, ' ');
@@ -182,12 +183,11 @@ void write_npy(const std::string& path, const TransientCube& cube) {
 
 // ---- OpenEXR --------------------------------------------------------------------------------
 
+/// "t0000", "t0001", …: four digits at least (more beyond 9999 bins).
 std::string bin_channel(std::uint32_t t) {
-  return format_text("t{}", t < 10     ? "000"
-                            : t < 100  ? "00"
-                            : t < 1000 ? "0"
-                                       : "") +
-         std::to_string(t);
+  std::string digits = std::to_string(t);
+  if (digits.size() < 4) digits.insert(0, 4 - digits.size(), '0');
+  return "t" + digits;
 }
 
 TransientCube read_exr(const std::string& path) {

@@ -22,6 +22,10 @@
 
 namespace tofpipe::sim {
 
+/// Fog single scattering starts this far from the camera [m]: a light at the camera makes the
+/// integrand ∝ 1/t² there (a real sensor's near field is out of focus and outside the beam).
+inline constexpr double kFogNearClipM = 0.1;
+
 /// Called with done/total work units during long renders (the node's progress bar).
 using ProgressCallback = std::function<void(std::uint64_t done, std::uint64_t total)>;
 
@@ -48,6 +52,10 @@ class Renderer {
   void render(double time_s, TransientImage& out, const ProgressCallback& progress = {});
 
   const RenderStatistics& statistics() const noexcept;
+
+  /// Worker threads of render() (0 = std::thread::hardware_concurrency()). The result does not
+  /// depend on it: every random number derives from (seed, camera, pixel).
+  void set_thread_count(std::uint32_t threads) noexcept;
 
  private:
   struct Impl;
