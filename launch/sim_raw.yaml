@@ -1,0 +1,28 @@
+# The sim node alone: a simulated ToF camera publishing RawFrames and GroundTruth on
+# /tofpipe/<camera>/raw and /tofpipe/<camera>/ground_truth (docs/sim-node.md).
+#   tofpipe launch launch/sim_raw.yaml --duration 10 --stats 1          # mirror wall, 30 fps
+#   tofpipe launch launch/sim_raw.yaml scene:=sim/scenes/corner.yaml seed:=7 rate:=15
+#   tofpipe launch launch/sim_raw.yaml realtime:=false                   # as fast as possible
+#   tofpipe topic hz /tofpipe/tof0/raw        tofpipe node list         (in another terminal)
+args:
+  scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (sim/scenes/*.yaml)"}
+  camera: {default: "0", description: "camera of the scene: index or name"}
+  rate: {default: 0, description: "frame rate [Hz]; 0 = the scene's capture frame rate"}
+  seed: {default: -1, description: "random seed; -1 = the scene's render.seed"}
+  realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
+  loop: {default: true, description: "wrap the scene time at the scene's duration_s"}
+  frames: {default: 0, description: "stop after this many frames (0: until stopped)"}
+  plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic to follow"}
+nodes:
+  - name: sim
+    type: sim
+    params:
+      scene: $(arg scene)
+      camera: $(arg camera)
+      rate: $(arg rate)
+      seed: $(arg seed)
+      realtime: $(arg realtime)
+      loop: $(arg loop)
+      frames: $(arg frames)
+      plan_topic: $(arg plan_topic)
+    restart: never

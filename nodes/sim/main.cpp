@@ -1,0 +1,190 @@
+// sim: publishes what the capture node will publish — RawFrames following the capture plan — plus
+// the exact GroundTruth, from a simulated scene (tofpipe::sim, docs/sim-node.md).
+//
+//   tofpipe launch launch/sim_raw.yaml scene:=sim/scenes/corner.yaml rate:=30 seed:=7
+//
+// Setup: load and validate the scene (a bad file: its error, exit 2), pick the camera, build the
+// Simulator, advertise /tofpipe/<camera>/raw and /tofpipe/<camera>/ground_truth, subscribe to the
+// CapturePlan topic, pre-render (a progress bar on stderr; NodeStatus keeps going meanwhile).
+// Run: one frame per tick at `rate` (or as fast as possible), loaned, written in place, published.
+// A plan from the topic is checked against the scene and applied between frames, or logged and
+// ignored. Deterministic: frame i's noise depends only on (seed, camera, i).
+#include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "tofpipe/msgs/capture_plan.hpp"
+#include "tofpipe/msgs/ground_truth.hpp"
+#include "tofpipe/msgs/raw_frame.hpp"
+#include "tofpipe/runtime/node.hpp"
+#include "tofpipe/sim/progress_bar.hpp"
+#include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/simulator.hpp"
+#include "tofpipe/transport/runtime.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tofpipe::runtime::ConfigError;
+using tofpipe::runtime::Node;
+
+/// The scene path as given if it exists from the working directory, else under the source tree
+/// (so the default works from any directory of a build), else as given (the loader says why).
+std::string resolve_scene_path(const std::string& path) {
+  if (fs::exists(path) || fs::path(path).is_absolute()) return path;
+  const fs::path in_tree = fs::path(TOFPIPE_SOURCE_DIR) / path;
+  if (fs::exists(in_tree)) return in_tree.string();
+  return path;
+}
+
+/// `camera` is an index ("0") or a camera name ("tof0").
+std::uint32_t find_camera(const tofpipe::sim::Scene& scene, const std::string& camera) {
+  const bool numeric = !camera.empty() && std::all_of(camera.begin(), camera.end(), [](char c) {
+    return std::isdigit(static_cast<unsigned char>(c)) != 0;
+  });
+  if (numeric) {
+    const unsigned long index = std::stoul(camera);
+    if (index < scene.cameras.size()) return static_cast<std::uint32_t>(index);
+  }
+  std::string names;
+  for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
+    if (scene.cameras[i].name == camera) return static_cast<std::uint32_t>(i);
+    names += (names.empty() ? "" : ", ") + std::to_string(i) + " = " + scene.cameras[i].name;
+  }
+  throw ConfigError("sim: parameter camera: no camera '" + camera + "' in scene '" + scene.name +
+                    "' (cameras: " + names + ")");
+}
+
+void check_topic_segment(const std::string& camera_name) {
+  for (const char c : camera_name) {
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_') {
+      throw ConfigError("sim: camera name '" + camera_name +
+                        "' cannot be a topic segment (use [A-Za-z0-9_])");
+    }
+  }
+}
+
+int run(Node& node) {
+  // ---- setup: parameters ----
+  const std::string scene_param = node.declare_string(
+      "scene", "sim/scenes/mirror_wall.yaml",
+      "scene file (relative to the working directory, else to the source tree)");
+  const std::string camera_param =
+      node.declare_string("camera", "0", "camera of the scene: index or name");
+  const auto seed =
+      node.declare<std::int64_t>("seed", -1, "", -1, std::numeric_limits<std::int64_t>::max(),
+                                 "random seed; -1 keeps the scene's render.seed");
+  const double rate_param = node.declare<double>(
+      "rate", 0.0, "Hz", 0.0, 10000.0, "frame rate; 0 = the capture plan's (the scene's)");
+  const bool realtime = node.declare_bool(
+      "realtime", true, "sleep to the frame rate (false: publish as fast as possible)");
+  const bool loop =
+      node.declare_bool("loop", true, "wrap the scene time at the scene's duration_s");
+  const auto frames = node.declare<std::uint64_t>(
+      "frames", 0, "frames", 0, std::numeric_limits<std::int64_t>::max(),
+      "stop after this many frames (0: run until stopped)");
+  const std::string plan_topic = node.declare_string("plan_topic", "/tofpipe/capture_plan",
+                                                     "CapturePlan topic to follow (empty: none)");
+
+  // ---- setup: scene and simulator (before any topic: a bad scene exits 2 without RouDi) ----
+  const std::string scene_path = resolve_scene_path(scene_param);
+  tofpipe::sim::Scene scene;
+  try {
+    scene = tofpipe::sim::load_scene(scene_path);
+  } catch (const tofpipe::sim::SceneError& e) {
+    throw ConfigError(std::string("sim: parameter scene: ") + e.what());
+  }
+  if (seed >= 0) scene.render.seed = static_cast<std::uint64_t>(seed);
+  const std::uint32_t camera = find_camera(scene, camera_param);
+  const std::string camera_name = scene.cameras[camera].name;
+  check_topic_segment(camera_name);
+  std::optional<tofpipe::sim::Simulator> simulator;
+  try {
+    simulator.emplace(scene, tofpipe::sim::SimulatorOptions{.camera = camera, .loop = loop});
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("sim: scene ") + scene_path + ": " + e.what());
+  } catch (const tofpipe::sim::SceneError& e) {
+    throw ConfigError(std::string("sim: scene ") + scene_path + ": " + e.what());
+  }
+  tofpipe::sim::Simulator& sim = *simulator;
+  const double rate_hz = rate_param > 0.0 ? rate_param : 1.0 / sim.frame_period_s();
+
+  // ---- setup: topics ----
+  const std::string prefix = "/tofpipe/" + camera_name;
+  auto raw_out = node.advertise<tofpipe::msgs::RawFrame>(prefix + "/raw");
+  auto truth_out = node.advertise<tofpipe::msgs::GroundTruth>(prefix + "/ground_truth");
+  std::optional<tofpipe::runtime::Input<tofpipe::msgs::CapturePlan>> plan_in;
+  if (!plan_topic.empty()) {
+    plan_in.emplace(node.subscribe<tofpipe::msgs::CapturePlan>(
+        plan_topic, {.queue_capacity = 2, .history_request = 1}));
+  }
+  const auto& cam = sim.camera_spec();
+  node.log().info("scene '{}' ({}), camera {} '{}' {}x{}, {} quads per frame, seed {}", scene.name,
+                  scene_path, camera, camera_name, cam.width, cam.height, sim.quad_count(),
+                  scene.render.seed);
+
+  // ---- setup: the pre-render (NodeStatus keeps being published from the progress callback) ----
+  tofpipe::sim::ProgressBar bar("sim: render " + scene.name);
+  sim.prepare([&](std::uint64_t done, std::uint64_t total) {
+    bar(done, total);
+    node.housekeeping();
+  });
+  bar.finish();
+  node.log().info(
+      "pre-render {:.2f} s ({}); publishing {} and {} at {} ({} Hz), frames {}", bar.elapsed_s(),
+      scene.is_static() ? "static: rendered once" : "moving: per frame", raw_out.topic(),
+      truth_out.topic(), realtime ? "real-time rate" : "as fast as possible", rate_hz,
+      frames == 0 ? std::string("until stopped") : std::to_string(frames));
+
+  // ---- run ----
+  std::uint64_t published = 0;
+  auto tick = [&](std::uint64_t index) {
+    if (plan_in) {
+      while (true) {
+        auto sample = plan_in->take();
+        if (!sample) break;
+        const tofpipe::msgs::CapturePlan& plan = *sample.value();
+        const std::string why = sim.set_plan(plan);
+        if (why.empty()) {
+          node.log().info("capture plan {} (revision {}) accepted from {}", plan.plan_id,
+                          plan.header.sequence, plan_in->topic());
+        } else {
+          node.set_message("capture plan " + std::to_string(plan.plan_id) + " rejected: " + why);
+        }
+      }
+    }
+    auto raw = raw_out.loan();
+    auto truth = truth_out.loan();
+    if (!raw || !truth) {
+      node.set_message(std::string("loan failed: ") + std::string(tofpipe::transport::to_string(
+                                                          !raw ? raw.code() : truth.code())));
+      return;
+    }
+    const std::uint64_t stamp = tofpipe::transport::monotonic_now_ns();
+    sim.frame(index, *raw.value(), *truth.value(), stamp);
+    raw_out.publish(std::move(raw.value()));
+    truth_out.publish(std::move(truth.value()));
+    ++published;
+    if (frames != 0 && published >= frames) {
+      node.log().info("published {} frames: done", published);
+      tofpipe::runtime::request_shutdown();
+    }
+  };
+  if (realtime) return node.spin_at(rate_hz, tick);
+  node.set_running();
+  for (std::uint64_t index = 0; !tofpipe::runtime::shutdown_requested(); ++index) {
+    node.housekeeping();
+    tick(index);
+  }
+  return node.finish();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return tofpipe::runtime::node_main("sim", argc, argv, run);
+}
