@@ -111,13 +111,24 @@ std::string unit_hint(const std::string& key, const std::vector<std::string>& kn
     const char* suffix;
     const char* si_suffix;
     const char* factor;
+    const char* unit;
   };
   static constexpr Alias kAliases[] = {
-      {"_mhz", "_hz", "1e6"},     {"_khz", "_hz", "1e3"},     {"_ghz", "_hz", "1e9"},
-      {"_ms", "_s", "1e-3"},      {"_us", "_s", "1e-6"},      {"_ns", "_s", "1e-9"},
-      {"_mm", "_m", "1e-3"},      {"_cm", "_m", "1e-2"},      {"_km", "_m", "1e3"},
-      {"_deg", "_rad", "pi/180"}, {"_rad", "_deg", "180/pi"}, {"_rpm", "_radps", "2pi/60"},
-      {"_rps", "_radps", "2pi"},  {"_kmh", "_mps", "1/3.6"},  {"_ke", "_electrons", "1e3"},
+      {"_mhz", "_hz", "1e6", "MHz"},
+      {"_khz", "_hz", "1e3", "kHz"},
+      {"_ghz", "_hz", "1e9", "GHz"},
+      {"_ms", "_s", "1e-3", "ms"},
+      {"_us", "_s", "1e-6", "us"},
+      {"_ns", "_s", "1e-9", "ns"},
+      {"_mm", "_m", "1e-3", "mm"},
+      {"_cm", "_m", "1e-2", "cm"},
+      {"_km", "_m", "1e3", "km"},
+      {"_deg", "_rad", "pi/180", "degrees"},
+      {"_rad", "_deg", "180/pi", "radians"},
+      {"_rpm", "_radps", "2pi/60", "rev/min"},
+      {"_rps", "_radps", "2pi", "rev/s"},
+      {"_kmh", "_mps", "1/3.6", "km/h"},
+      {"_ke", "_electrons", "1e3", "ke"},
   };
   for (const auto& alias : kAliases) {
     const std::string_view suffix = alias.suffix;
@@ -128,7 +139,7 @@ std::string unit_hint(const std::string& key, const std::vector<std::string>& kn
     for (const auto& candidate : known) {
       if (candidate == stem + alias.si_suffix || candidate.rfind(stem + "_", 0) == 0)
         return "; units are fixed per key: write " + candidate + " (multiply by " + alias.factor +
-               " if the value was in " + std::string(suffix.substr(1)) + ")";
+               " if the value was in " + alias.unit + ")";
     }
   }
   std::string best;
@@ -932,6 +943,54 @@ void check_camera(const Checker& check, const std::string& path, const CameraSpe
                 format_number(c.frame_rate_hz));
 }
 
+/// The shape in a NumPy .npy header (format 1.0–3.0), or an empty vector with `problem` set.
+/// Only the header is read: the cube itself is transient_cube.hpp's business.
+std::vector<std::int64_t> npy_shape(const std::string& path, std::string& problem) {
+  std::ifstream file(path, std::ios::binary);
+  char preamble[12] = {};
+  if (!file.read(preamble, 10) || std::string_view(preamble, 6) != "\x93NUMPY") {
+    problem = "not a NumPy .npy file (bad magic)";
+    return {};
+  }
+  std::size_t header_length = 0;
+  const auto byte = [&](int i) {
+    return static_cast<std::size_t>(static_cast<unsigned char>(preamble[i]));
+  };
+  if (preamble[6] == 1) {
+    header_length = byte(8) | byte(9) << 8;
+  } else if (preamble[6] == 2 || preamble[6] == 3) {
+    if (!file.read(preamble + 10, 2))
+      return problem = "truncated .npy header", std::vector<std::int64_t>{};
+    header_length = byte(8) | byte(9) << 8 | byte(10) << 16 | byte(11) << 24;
+  } else {
+    problem = "unsupported .npy version " + std::to_string(int(preamble[6]));
+    return {};
+  }
+  if (header_length > 65536)
+    return problem = "implausible .npy header length", std::vector<std::int64_t>{};
+  std::string header(header_length, '\0');
+  if (!file.read(header.data(), static_cast<std::streamsize>(header_length)))
+    return problem = "truncated .npy header", std::vector<std::int64_t>{};
+  const auto key = header.find("'shape'");
+  const auto open = header.find('(', key == std::string::npos ? 0 : key);
+  const auto close = header.find(')', open == std::string::npos ? 0 : open);
+  if (key == std::string::npos || open == std::string::npos || close == std::string::npos)
+    return problem = "no shape in the .npy header", std::vector<std::int64_t>{};
+  std::vector<std::int64_t> shape;
+  std::string_view dims(header.data() + open + 1, close - open - 1);
+  while (!dims.empty()) {
+    while (!dims.empty() && (dims.front() == ' ' || dims.front() == ',')) dims.remove_prefix(1);
+    if (dims.empty()) break;
+    std::int64_t value = 0;
+    const auto [end, error] = std::from_chars(dims.data(), dims.data() + dims.size(), value);
+    if (error != std::errc{})
+      return problem = "bad shape in the .npy header", std::vector<std::int64_t>{};
+    shape.push_back(value);
+    dims.remove_prefix(static_cast<std::size_t>(end - dims.data()));
+  }
+  return shape;
+}
+
 /// yaml-cpp's marks count from 0; editors count lines and columns from 1.
 std::string position(const YAML::Mark& mark) {
   if (mark.is_null()) return "";
@@ -1034,6 +1093,22 @@ void validate_scene(const Scene& scene) {
       check.error("transient_cube.path", "file not found", quote_value(cube.path));
     if (static_cast<unsigned>(cube.format) > static_cast<unsigned>(CubeFormat::exr))
       check.error("transient_cube.format", "unknown format", std::to_string(unsigned(cube.format)));
+    if (cube.format == CubeFormat::npy && cube.camera < scene.cameras.size()) {
+      // The cube replaces this camera's pixels one to one: (H, W, T) = (height, width, bins).
+      std::string problem;
+      const std::vector<std::int64_t> shape = npy_shape(cube.path, problem);
+      if (!problem.empty()) check.error("transient_cube.path", problem, quote_value(cube.path));
+      const CameraSpec& camera = scene.cameras[cube.camera];
+      std::string listed;
+      for (auto d : shape) listed += (listed.empty() ? "" : ", ") + std::to_string(d);
+      if (shape.size() != 3 || shape[0] != camera.height || shape[1] != camera.width ||
+          shape[2] < 1)
+        check.error("transient_cube.path",
+                    "cube shape (" + listed + ") does not fit camera " + quote_value(camera.name) +
+                        ": expected (height " + std::to_string(camera.height) + ", width " +
+                        std::to_string(camera.width) + ", bins)",
+                    quote_value(cube.path));
+    }
     check.positive("transient_cube.bin_width_m", cube.bin_width_m);
     check.non_negative("transient_cube.start_m", cube.start_m);
     check.positive("transient_cube.scale", cube.scale);

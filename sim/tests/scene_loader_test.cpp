@@ -204,6 +204,8 @@ cameras:
       heterodyne_cycles: -2
   - name: b
     sensor_id: 0
+    width: 32
+    height: 24
     capture: {base_frequency_hz: 20e6}
 lights:
   - {name: la, device: b, power: 2.5, beam_half_angle_deg: 45}
@@ -552,8 +554,15 @@ TEST(SceneLoader, BadSnippetsNameFileFieldAndValue) {
        kValid + "transient_cube: {path: nowhere.npy}\n",
        {"transient_cube.path: file not found (value: \"", "nowhere.npy\")"}},
       {"cube bin width 0",
-       kValid + replaced(cube, "0.05", "0"),
+       replaced(kValid, "name: cam\n", "name: cam\n    width: 32\n    height: 24\n") +
+           replaced(cube, "0.05", "0"),
        {"transient_cube.bin_width_m: must be > 0 (value: 0)"}},
+      {"cube shape does not fit the camera",
+       kValid + cube,
+       {"transient_cube.path: cube shape (24, 32, 128) does not fit camera \"cam\": expected "
+        "(height "
+        "240, width 320, bins) (value: \"",
+        "transient_cube_example.npy\")"}},
       {"bad enum name",
        replaced(kValid, "order: 4", "order: 4, phase_scheme: arcos"),
        {"cameras[0].capture.phase_scheme: unknown value (known: single, harmonic_cancellation, "
