@@ -58,10 +58,14 @@ struct ExposureInfo {
   double glitch_phase_rad = 0;         ///< its phase slip at the base frequency [rad]
   double drift_delay_s = 0;            ///< thermal drift of the modulation delay at this frame [s]
   std::uint32_t saturated_pixels = 0;  ///< pixel·quads clipped at full well or ADC maximum
+  bool valid = false;  ///< false: expose() wrote nothing (not prepared, or spans that do not match)
 };
 
 /// Effective Fourier coefficients of the correlation (gate × light) for one quad's scheme:
-/// c_h = S_h·conj(L_h)·Σ_k τ_k e^{ihθ_k}, h = 0..harmonics. Exposed for tests and docs (Fig. 3).
+/// c_h = S_h·conj(L_h)·F_h, F_h = Σ_k τ_k e^{−ih(θ_k − θ̄)} (the scheme's sub-exposure k shifts
+/// the effective modulation to s(φ − θ_k), seed 000 Sec. 4.1 / Eq. 3; θ̄ re-centres the shifts
+/// so that F_1 is real and positive: a scheme changes the harmonic content, not the phase
+/// reference). h = 0..31, zero above the band limits. Exposed for tests and docs (Fig. 3).
 std::array<std::complex<double>, 32> effective_correlation(const WaveformSpec& light,
                                                            const WaveformSpec& sensor,
                                                            PhaseScheme scheme,
@@ -77,20 +81,32 @@ class SensorModel {
   SensorModel& operator=(SensorModel&&) noexcept;
 
   /// The expensive, time-independent part: expected electrons of every quad from `transient`
-  /// (and the phasors that drift, glitches and beats rotate later). Allocates.
+  /// (and the phasors that drift, glitches and beats rotate later). Allocates. Throws
+  /// std::invalid_argument (field and value) for a transient of the wrong size, bad light
+  /// indices or out-of-range drives. Moving returns are evaluated for exactly these quads'
+  /// start times (re-precompute moving scenes per frame); static ones for any later start.
   void precompute(const TransientImage& transient, std::span<const QuadDrive> quads);
 
   /// One take: drift, glitch, beat phases at the quads' start times, shot and read noise, ADC.
   /// Writes quads.size() planar images of width·height [DN]. Randomness is a pure function of
-  /// (scene seed, camera, frame_index). noexcept and allocation-free.
+  /// (scene seed, camera, frame_index). noexcept and allocation-free. `quads` must be the
+  /// precomputed drives (only start_s may differ); otherwise nothing is written and
+  /// info->valid is false.
   void expose(std::uint64_t frame_index, std::span<const QuadDrive> quads,
               std::span<std::uint16_t> quad_images, ExposureInfo* info = nullptr) const noexcept;
 
   /// Noise-free expected value of one quad at one pixel [DN, unclipped, unquantised] (tests).
   double expected_dn(std::size_t quad, std::size_t pixel) const noexcept;
 
-  /// [DN per a.u.]: what b = (i0 − i180) + i(i270 − i90) of a perfectly calibrated homodyne
-  /// quad set at frequency_index 0 reads per unit weight (ground truth scale, msgs/GroundTruth).
+  /// [DN per a.u.]: what a perfectly calibrated b_0 reads per unit weight of the camera's own
+  /// light (ground truth scale, msgs/GroundTruth), for a static Dirac, pixel gain 1, no drift:
+  ///   low_frequency: |(i0 − i180) + i(i270 − i90)| of the frequency_index 0 quads at ψ = 0, 90°,
+  ///                  180°, 270° (own light modulated);
+  ///   unmodulated:   (quad with the own light constant − quad with it off), frequency_index 0;
+  ///   estimated:     as low_frequency but with the frequency_index 1 quads (the scale b_1..b_m
+  ///                  are read in).
+  /// The own light is the first Scene light whose device is this camera; 0 if none or no such
+  /// quads. Not a hot path (allocates a little).
   double zeroth_moment_gain(std::span<const QuadDrive> quads) const noexcept;
 
   std::uint16_t saturation_level() const noexcept;  ///< 2^adc_bits − 1 [DN]
