@@ -14,3 +14,6 @@ tofpipe_library(NAME calibration
 if(TOFPIPE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+if(TOFPIPE_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

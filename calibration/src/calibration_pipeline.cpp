@@ -68,6 +68,16 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   for (auto& t : takes_) t.allocate(width, height, p.m);
   mean_.allocate(width, height, p.m);
   const std::size_t n = p.pixel_count();
+  inverse_re_.assign((m_ + 1) * n, 0.0f);
+  inverse_im_.assign((m_ + 1) * n, 0.0f);
+  for (std::size_t px = 0; px < n; ++px) {
+    inverse_re_[px] = float(1.0 / std::abs(std::complex<double>(table_.factor(0, px))));
+    for (std::uint32_t j = 1; j <= m_; ++j) {
+      const std::complex<double> inverse = 1.0 / std::complex<double>(table_.factor(j, px));
+      inverse_re_[j * n + px] = float(inverse.real());
+      inverse_im_[j * n + px] = float(inverse.imag());
+    }
+  }
   status_.assign(n, 0);
   valid_.assign(n, 0);
   if (config.smoothing_sigma_px > 0) smoother_.prepare(width, height, config.smoothing_sigma_px);
@@ -100,7 +110,6 @@ PushResult CalibrationPipeline::push(const msgs::RawFrame& raw, msgs::MomentFram
 void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   const MomentPlan& p = demodulator_.plan();
   const std::size_t n = p.pixel_count();
-  const std::size_t table_n = table_.pixel_count();
   const bool estimated = config_.b0 == B0Mode::estimated;
   statistics_ = {};
   averager_.average(takes_, mean_, statistics_.rejection);
@@ -128,18 +137,20 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     if (estimated) {
       re[px] = 0;
     } else {
-      const Cf c0(table_.c_re[px], table_.c_im[px]);
-      const float b0 = std::abs(Cf(mean_.re[px], mean_.im[px])) / std::abs(c0);
+      const float b0 =
+          std::sqrt(mean_.re[px] * mean_.re[px] + mean_.im[px] * mean_.im[px]) * inverse_re_[px];
       re[px] = b0;
       ok_values &= std::isfinite(b0);
     }
     im[px] = 0;
     for (std::uint32_t j = 1; j <= m_; ++j) {
-      const Cf c(table_.c_re[j * table_n + px], table_.c_im[j * table_n + px]);
-      const Cf b = Cf(mean_.re[j * n + px], mean_.im[j * n + px]) / c;
-      re[j * n + px] = b.real();
-      im[j * n + px] = b.imag();
-      ok_values &= finite(b);
+      // b_j / c_j as b_j · (1/c_j), written out (std::complex division is the slow, inf-aware one).
+      const float br = mean_.re[j * n + px], bi = mean_.im[j * n + px];
+      const float cr = inverse_re_[j * n + px], ci = inverse_im_[j * n + px];
+      const float out_re = br * cr - bi * ci, out_im = br * ci + bi * cr;
+      re[j * n + px] = out_re;
+      im[j * n + px] = out_im;
+      ok_values &= std::isfinite(out_re) && std::isfinite(out_im);
     }
     if (all_rejected || !ok_values) {
       for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;

@@ -95,6 +95,8 @@ class CalibrationPipeline {
   GaussianSmoother smoother_;
   std::vector<DemodulatedFrame> takes_;
   DemodulatedFrame mean_;
+  // 1 / c_j per pixel (j = 1..m; plane 0: 1 / |c_0|), precomputed so the hot loop multiplies.
+  std::vector<float> inverse_re_, inverse_im_;
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> valid_;
   std::vector<std::array<core::Complex<float>, core::kMaxSize>> bias_pixels_;
