@@ -36,6 +36,8 @@ constexpr double kNegligibleComponent = 1e-4;
 constexpr std::size_t kMaxQuads = 256;             // stack arrays of expose()
 constexpr std::size_t kMaxComponentsTotal = 4096;  // stack arrays of expose()
 constexpr std::size_t kChunk = 512;                // pixels per inner-loop chunk
+/// Read noise [e] from which shot and read noise above kPoissonExactBelow are drawn as one normal.
+constexpr double kFuseReadNoiseAbove = 1.0;
 // Stream tags of the random keys (so FPN, glitches and noise never share a sequence).
 constexpr std::uint64_t kStreamGain = 1, kStreamDelay = 2, kStreamGlitch = 3, kStreamNoise = 4;
 // Synchronisation glitch: phase slip magnitude at the base frequency [rad].
@@ -215,7 +217,8 @@ struct SensorModel::Impl {
   };
   std::vector<Quad> quads;
   std::vector<Component> components;
-  std::vector<double> mean;                 // [e], quads × pixels
+  std::vector<double> mean;                 // [e], quads × pixels (expected_dn, exact)
+  std::vector<float> mean_f;                // the same in float: what expose() streams
   std::vector<float> dc;                    // [e], quads × pixels
   std::vector<std::complex<float>> fields;  // field × pixels
   bool prepared = false;
@@ -530,6 +533,7 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
           {std::uint32_t(field), c.sensor_harmonic, c.sensor_hz, c.rotation_hz, c.coefficient});
     }
   }
+  m.mean_f.assign(m.mean.begin(), m.mean.end());
   m.fields.resize(keys.size() * m.pixels);
   for (std::size_t f = 0; f < keys.size(); ++f)
     for (std::size_t p = 0; p < m.pixels; ++p)
@@ -587,6 +591,8 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
   const double full_well = m.spec.full_well_electrons;
   const double read_noise = m.spec.read_noise_electrons;
   const bool shot = m.spec.shot_noise;
+  const double read_variance = read_noise * read_noise;
+  const bool fused = shot && read_noise >= kFuseReadNoiseAbove;
   const double max_dn = m.max_dn;
   std::uint32_t saturated = 0;
   std::array<float, kChunk> mu;
@@ -601,8 +607,8 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
       for (std::uint32_t x0 = 0; x0 < m.width; x0 += kChunk) {
         const std::uint32_t n = std::min<std::uint32_t>(kChunk, m.width - x0);
         if (use_mean[qi]) {
-          const double* mean = m.mean.data() + row_begin + x0;
-          for (std::uint32_t i = 0; i < n; ++i) mu[i] = float(mean[i]);
+          const float* mean = m.mean_f.data() + row_begin + x0;
+          for (std::uint32_t i = 0; i < n; ++i) mu[i] = mean[i];
         } else {
           const float* dc = m.dc.data() + row_begin + x0;
           for (std::uint32_t i = 0; i < n; ++i) mu[i] = dc[i];
@@ -618,13 +624,22 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
         for (std::uint32_t i = 0; i < n; ++i) {
           double mean = mu[i];
           if (!(mean > 0.0)) mean = 0.0;  // also catches NaN
-          const double electrons = shot ? detail::poisson(mean, rng) : mean;
-          bool clipped = electrons >= full_well;
+          double e;                       // electrons after shot and read noise
+          bool clipped;
+          if (fused && mean >= detail::kPoissonExactBelow) {
+            // Shot + read noise in one draw: N(μ, μ + σ_r²). The Poisson lattice the separate
+            // draws would keep is smeared out by σ_r ≥ 1 e (its ripple ~e^{−2π²σ_r²} < 3e-9);
+            // the full well applies to the sum (differs from the charge by ~σ_r).
+            e = mean + std::sqrt(mean + read_variance) * double(detail::standard_normal(rng));
+            clipped = e >= full_well;
+          } else {
+            const double electrons = shot ? detail::poisson(mean, rng) : mean;
+            clipped = electrons >= full_well;
+            e = read_noise > 0 ? electrons + read_noise * double(detail::standard_normal(rng))
+                               : electrons;
+          }
           double dn = max_dn;
           if (!clipped) {
-            const double e = read_noise > 0
-                                 ? electrons + read_noise * double(detail::standard_normal(rng))
-                                 : electrons;
             dn = std::floor(e * inv_gain + black + 0.5);
             if (dn >= max_dn) {
               dn = max_dn;
