@@ -4,3 +4,4 @@ tofpipe_test(take_averager_test take_averager_test.cpp LIBS tofpipe::calibration
 tofpipe_test(gaussian_smoothing_test gaussian_smoothing_test.cpp LIBS tofpipe::calibration)
 tofpipe_test(calibration_table_test calibration_table_test.cpp LIBS tofpipe::calibration OpenEXR::OpenEXR GTest::gmock)
 tofpipe_test(calibration_pipeline_test calibration_pipeline_test.cpp LIBS tofpipe::calibration GTest::gmock)
+tofpipe_test(sim_round_trip_test sim_round_trip_test.cpp LIBS tofpipe::calibration tofpipe::sim)
