@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <numbers>
 #include <random>
 
 #include "synthetic_buckets.hpp"
@@ -107,6 +108,34 @@ TEST(LeastSquaresDemodulation, ArbitraryPhasesRecoverTheMomentExactly) {
       EXPECT_NEAR(out.im[j * 12 + p], expected.imag(), 1.5) << "j " << j << " pixel " << p;
       EXPECT_NEAR(out.ambient[p], scene.ambient[p], 0.5);
     }
+}
+
+TEST(LeastSquaresDemodulation, EquallySpacedSubExposuresCancelHarmonics) {
+  // A non-sinusoidal correlation (square-wave-like odd harmonics 3 and 5) sampled at N equally
+  // spaced phases: the LS fit is the DFT bin 1, so harmonic h aliases into b only when
+  // h ≡ ±1 (mod N) — the separate-quad form of harmonic cancellation (seed 000 Sec. 4.1).
+  // N = 8: harmonics 3 and 5 vanish; N = 4 (standard buckets): harmonic 3 ≡ −1 aliases as
+  // conj(b_3) and harmonic 5 ≡ +1 as b_5 (the classic four-bucket "wiggle").
+  const Cd b = std::polar(1000.0, 0.8), b3 = std::polar(110.0, 2.4), b5 = std::polar(40.0, -1.0);
+  const auto fit = [&](int n) {
+    std::vector<double> phases;
+    for (int k = 0; k < n; ++k) phases.push_back(2 * std::numbers::pi * k / n);
+    const auto plan =
+        analyse_plan(testing::make_plan(1, 20e6, ZerothMoment::estimated, 0, phases), 4, 3);
+    const auto& g = plan.groups[1];
+    Cd x = 0;
+    for (int k = 0; k < n; ++k) {
+      const double psi = phases[k];
+      const double i = 300.0 + 0.5 * (b * std::polar(1.0, psi)).real() +
+                       0.5 * (b3 * std::polar(1.0, 3 * psi)).real() +
+                       0.5 * (b5 * std::polar(1.0, 5 * psi)).real();
+      x += Cd(g.real_weights[k] * i, g.imag_weights[k] * i);
+    }
+    return x;
+  };
+  EXPECT_LT(std::abs(fit(8) - b), 1e-3);
+  EXPECT_LT(std::abs(fit(4) - (b + std::conj(b3) + b5)), 1e-3);
+  EXPECT_GT(std::abs(fit(4) - b), 50.0);
 }
 
 TEST(ZerothMoment, UnmodulatedIsLightOnMinusOffAndRemovesAmbient) {
