@@ -1036,6 +1036,17 @@ void validate_scene(const Scene& scene) {
     check.in_closed(path + ".beam_half_angle_deg", light.beam_half_angle_deg, 1e-6, 180.0);
   }
 
+  std::set<std::string> light_names;
+  for (std::size_t i = 0; i < scene.lights.size(); ++i)
+    if (!scene.lights[i].name.empty() && !light_names.insert(scene.lights[i].name).second)
+      check.error("lights[" + std::to_string(i) + "].name", "duplicate light name",
+                  quote_value(scene.lights[i].name));
+  std::set<std::string> object_names;
+  for (std::size_t i = 0; i < scene.objects.size(); ++i)
+    if (!scene.objects[i].name.empty() && !object_names.insert(scene.objects[i].name).second)
+      check.error("objects[" + std::to_string(i) + "].name", "duplicate object name",
+                  quote_value(scene.objects[i].name));
+
   std::set<std::string> material_names;
   for (std::size_t i = 0; i < scene.materials.size(); ++i) {
     const MaterialSpec& m = scene.materials[i];
@@ -1125,6 +1136,11 @@ void validate_scene(const Scene& scene) {
     check.non_negative(path + ".sigma_m", r.sigma_m);
     check.non_negative(path + ".decay_m", r.decay_m);
   }
+
+  if (!scene.synthetic_returns.empty() && !scene.lights.empty() && scene.lights[0].device != 0)
+    check.error("lights[0].device",
+                "synthetic_returns are lit by light 0, which camera 0 must modulate",
+                std::to_string(scene.lights[0].device));
 
   if (scene.objects.empty() && scene.synthetic_returns.empty() && !scene.transient_cube)
     check.error("objects",

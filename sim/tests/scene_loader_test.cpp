@@ -208,8 +208,9 @@ cameras:
     height: 24
     capture: {base_frequency_hz: 20e6}
 lights:
-  - {name: la, device: b, power: 2.5, beam_half_angle_deg: 45}
+  - {name: la, device: a, power: 2.5, beam_half_angle_deg: 45}
   - {name: lamp, device: none, pose: {position: [0, 1, 2]}, power: 0.5}
+  - {name: lb, device: b}
 materials:
   - {name: skin, kind: lambertian, albedo: 0.6, subsurface: {sigma_m: 0.01, decay_m: 0.05}}
   - {name: glossy, kind: mirror, reflectance: 0.8, roughness_rad: 0.05}
@@ -271,7 +272,8 @@ render: {max_bounces: 2, indirect_noise_target: 0.05, max_samples: 256, bin_widt
   EXPECT_EQ(a.capture.zeroth_frequency_hz, 1e6);
   EXPECT_EQ(a.capture.takes, 5u);
   EXPECT_EQ(a.capture.heterodyne_cycles, -2);
-  EXPECT_EQ(s.lights[0].device, 1);
+  EXPECT_EQ(s.lights[0].device, 0);
+  EXPECT_EQ(s.lights[2].device, 1);
   EXPECT_TRUE(s.lights[0].colocated);
   EXPECT_EQ(s.lights[0].power, 2.5);
   EXPECT_EQ(s.lights[0].beam_half_angle_deg, 45);
@@ -642,6 +644,14 @@ TEST(SceneLoader, BadSnippetsNameFileFieldAndValue) {
        replaced(kValid, "name: cam\n",
                 "name: cam\n    pose: {look_at: [0, 0, 5], up: [0, 0, 1]}\n"),
        {"cameras[0].pose.up: up is parallel to the view direction"}},
+      {"duplicate object name",
+       replaced(kValid, "{name: s,", "{name: w,"),
+       {"objects[2].name: duplicate object name (value: \"w\")"}},
+      {"synthetic returns lit by an unmodulated lamp",
+       replaced(kValid, "{name: laser, device: cam}", "{name: lamp, device: none, pose: {}}") +
+           "synthetic_returns: [{path_length_m: 2}]\n",
+       {"lights[0].device: synthetic_returns are lit by light 0, which camera 0 must modulate "
+        "(value: -1)"}},
       {"YAML syntax error keeps line and column",
        "cameras:\n  - name: cam\n    width: [320\nlights: []\n",
        {"sim/scenes/bad.yaml: line ", "YAML syntax error"}},
