@@ -36,6 +36,10 @@ constexpr double kNegligibleComponent = 1e-4;
 constexpr std::size_t kMaxQuads = 256;             // stack arrays of expose()
 constexpr std::size_t kMaxComponentsTotal = 4096;  // stack arrays of expose()
 constexpr std::size_t kChunk = 512;                // pixels per inner-loop chunk
+/// Expected electrons are capped here before noise (far above any full well; keeps the
+/// arithmetic finite for absurd weights).
+constexpr double kMaxElectrons = 1e15;
+constexpr double kMaxWeight = 1e12;  ///< largest |weight| of a return or bin [a.u.]
 /// Read noise [e] from which shot and read noise above kPoissonExactBelow are drawn as one normal.
 constexpr double kFuseReadNoiseAbove = 1.0;
 // Stream tags of the random keys (so FPN, glitches and noise never share a sequence).
@@ -422,14 +426,21 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
   for (const PathReturn& r : image.returns) {
     require(r.light < m.light_count, "transient.returns[].light", "an index into lights (< 8)",
             int(r.light));
-    require(std::isfinite(r.path_length_m) && std::isfinite(r.weight) &&
-                std::isfinite(r.path_rate_mps) && std::isfinite(r.sigma_m) &&
-                std::isfinite(r.decay_m),
-            "transient.returns[]", "finite", r.path_length_m);
+    require(std::isfinite(r.path_length_m) && std::isfinite(r.path_rate_mps) &&
+                std::isfinite(r.sigma_m) && std::isfinite(r.decay_m),
+            "transient.returns[].path_length_m/path_rate_mps/sigma_m/decay_m", "finite",
+            std::to_string(r.path_length_m) + "/" + std::to_string(r.path_rate_mps) + "/" +
+                std::to_string(r.sigma_m) + "/" + std::to_string(r.decay_m));
+    // (|w| ≤ 1e12 a.u. is ~1e13 times any full well at default gains; keeps float fields finite)
+    require(std::isfinite(r.weight) && std::fabs(r.weight) <= kMaxWeight,
+            "transient.returns[].weight", "finite with |w| <= 1e12", r.weight);
     if (r.path_rate_mps != 0.0f) moving[r.light] = true;
   }
   for (std::uint8_t l : image.bin_lights)
     require(l < m.light_count, "transient.bin_lights[]", "an index into lights", int(l));
+  for (float w : image.bins)
+    require(std::isfinite(w) && std::fabs(w) <= kMaxWeight, "transient.bins[]",
+            "finite with |w| <= 1e12", w);
   m.validate_quads(quad_drives);
 
   const std::size_t nq = quad_drives.size();
@@ -623,8 +634,9 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
         }
         for (std::uint32_t i = 0; i < n; ++i) {
           double mean = mu[i];
-          if (!(mean > 0.0)) mean = 0.0;  // also catches NaN
-          double e;                       // electrons after shot and read noise
+          if (!(mean > 0.0)) mean = 0.0;                   // also catches NaN
+          if (mean > kMaxElectrons) mean = kMaxElectrons;  // (reads saturated anyway)
+          double e;                                        // electrons after shot and read noise
           bool clipped;
           if (fused && mean >= detail::kPoissonExactBelow) {
             // Shot + read noise in one draw: N(μ, μ + σ_r²). The Poisson lattice the separate
@@ -641,7 +653,7 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
           double dn = max_dn;
           if (!clipped) {
             dn = std::floor(e * inv_gain + black + 0.5);
-            if (dn >= max_dn) {
+            if (!(dn < max_dn)) {  // also NaN: never cast a NaN to an integer
               dn = max_dn;
               clipped = true;
             }

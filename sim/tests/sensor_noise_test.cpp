@@ -231,6 +231,32 @@ TEST(SensorNoise, SaturationAndAdcQuantisation) {
               0.5 + 0.5 * std::erf(0.5 / (6 * std::sqrt(2.0))), 0.03);
 }
 
+// Absurdly bright returns (1e12 a.u., ~1e12 times the full well) read saturation_level() on the
+// mean path and on the rotating path (thermal drift), never a NaN cast or a dark pixel; weights
+// beyond 1e12 a.u. or non-finite are rejected by precompute.
+TEST(SensorNoise, AbsurdWeightsReadSaturated) {
+  for (double drift : {0.0, 1e-3}) {
+    RampSetup r = ramp(1000, 20000, 12, 64, 5);
+    r.scene.cameras[0].sensor.thermal_drift_rad_per_s = drift;
+    r.scene.cameras[0].sensor.shot_noise = true;
+    r.scene.cameras[0].sensor.read_noise_electrons = 6;
+    r.image.returns[5].weight = 1e12f;
+    r.quads[0].lights[0].frequency_hz = 20e6;  // modulated: AC fields exist
+    r.quads[0].start_s = 10;
+    SensorModel model(r.scene, 0);
+    model.precompute(r.image, r.quads);
+    std::vector<std::uint16_t> dn(kWidth * kHeight);
+    ExposureInfo info;
+    model.expose(0, r.quads, dn, &info);
+    EXPECT_EQ(dn[5], 4095) << drift;
+    EXPECT_EQ(info.saturated_pixels, 1u) << drift;
+    r.image.returns[5].weight = 1e13f;
+    EXPECT_THROW(model.precompute(r.image, r.quads), std::invalid_argument);
+    r.image.returns[5].weight = NAN;
+    EXPECT_THROW(model.precompute(r.image, r.quads), std::invalid_argument);
+  }
+}
+
 // Same (seed, camera, frame) → identical images; another frame or seed → different noise.
 TEST(SensorNoise, DeterministicPerSeedAndFrame) {
   Scene scene = flat_scene(200, 6.0);
