@@ -41,10 +41,11 @@ using detail::SceneGeometry;
 
 namespace {
 
-constexpr std::uint32_t kMaxMirrorBounces = 2;       // camera side and light side each [1]
-constexpr std::uint32_t kFogSamples = 64;            // stratified samples per pixel and light [1]
-constexpr std::uint32_t kMinIndirectSamples = 64;    // before the noise target is tested [1]
-constexpr std::uint32_t kIndirectBatch = 32;         // samples between noise tests [1]
+constexpr std::uint32_t kMaxMirrorBounces = 2;      // camera side and light side each [1]
+constexpr std::uint32_t kFogSamples = 64;           // stratified samples per pixel and light [1]
+constexpr std::uint32_t kMinIndirectSamples = 256;  // before the noise target is tested [1]
+constexpr std::uint32_t kReplicates = 16;           // independent RQMC sequences per pixel [1]
+constexpr double kTestGrowth = 1.25;  // noise tests at rounds growing by this factor [1]
 constexpr std::uint32_t kZeroIndirectSamples = 256;  // all zero after these: nothing to find [1]
 constexpr std::uint32_t kMaxPixelBins = 2048;        // per pixel and light; later bins fold in [1]
 constexpr std::uint32_t kMaxImageBins = 4096;        // image bin range; later bins fold in [1]
@@ -605,28 +606,40 @@ void Renderer::Impl::render_pixel(std::uint32_t x, std::uint32_t y, RowOutput& r
 
     // One-bounce interreflection light → A → B: cosine-weighted direction at B (pdf cos θ_B/π),
     // so a sample is ρ_B · L_A with L_A = Σ_lights P ρ_A/π cos θ_A,i / d² (next-event estimate).
+    // Randomised quasi-Monte Carlo: kReplicates R2 sequences with independent random shifts
+    // (Cranley–Patterson), drawn in rounds of one point each; the standard error is the sample
+    // standard deviation of the replicate means / √R (Owen 2013, "Monte Carlo theory", ch. 17),
+    // which, unlike the per-sample variance, credits the sequence's stratification.
     if (interreflection && bm.albedo > 0.0) {
-      const double shift0 = unit_double(rng), shift1 = unit_double(rng);
       constexpr double kR2a = 0.7548776662466927;  // 1/φ₂, φ₂ plastic number (R2 sequence)
       constexpr double kR2b = 0.5698402909980532;  // 1/φ₂²
+      const std::uint32_t cap = scene.render.max_samples;
+      const std::uint32_t replicates = std::min(kReplicates, cap);
+      double shift[kReplicates][2];
+      double replicate_sum[kReplicates] = {};
+      for (std::uint32_t k = 0; k < replicates; ++k) {
+        shift[k][0] = unit_double(rng);
+        shift[k][1] = unit_double(rng);
+      }
       glm::dvec3 t1, t2;
       orthonormal_basis(nb, t1, t2);
       const std::size_t first_sample = samples.size();
-      double mean = 0, m2 = 0;
-      std::uint32_t n = 0;
-      const std::uint32_t cap = scene.render.max_samples;
+      std::uint32_t n = 0, rounds = 0, next_test = 0;
       const double target = scene.render.indirect_noise_target;
-      while (n < cap) {
-        double u1 = shift0 + (n + 1) * kR2a, u2 = shift1 + (n + 1) * kR2b;
-        u1 -= std::floor(u1);
-        u2 -= std::floor(u2);
-        const double r = std::sqrt(u1), phi = 2.0 * kPi * u2;
-        const glm::dvec3 dir = glm::normalize(r * std::cos(phi) * t1 + r * std::sin(phi) * t2 +
-                                              std::sqrt(std::max(0.0, 1.0 - u1)) * nb);
-        double value = 0;
-        Hit a;
-        if (geometry.intersect(b, dir, std::numeric_limits<double>::infinity(), hit.primitive, a) &&
-            !prims[a.primitive].mirror) {
+      while (n + replicates <= cap) {
+        ++rounds;
+        for (std::uint32_t k = 0; k < replicates; ++k) {
+          double u1 = shift[k][0] + rounds * kR2a, u2 = shift[k][1] + rounds * kR2b;
+          u1 -= std::floor(u1);
+          u2 -= std::floor(u2);
+          const double r = std::sqrt(u1), phi = 2.0 * kPi * u2;
+          const glm::dvec3 dir = glm::normalize(r * std::cos(phi) * t1 + r * std::sin(phi) * t2 +
+                                                std::sqrt(std::max(0.0, 1.0 - u1)) * nb);
+          Hit a;
+          if (!geometry.intersect(b, dir, std::numeric_limits<double>::infinity(), hit.primitive,
+                                  a) ||
+              prims[a.primitive].mirror)
+            continue;
           const MaterialSpec& am = scene.materials[prims[a.primitive].material];
           const glm::dvec3 na = glm::dot(a.normal, dir) < 0.0 ? a.normal : -a.normal;
           for (std::size_t li = 0; li < lights.size() && am.albedo > 0.0; ++li) {
@@ -640,22 +653,28 @@ void Renderer::Impl::render_pixel(std::uint32_t x, std::uint32_t y, RowOutput& r
             const double length = dl + a.distance + s_total;
             const double v = bm.albedo * mirror_factor * l.power * am.albedo / kPi * cos_i /
                              (dl * dl) * attenuation(length);
-            value += v;
+            replicate_sum[k] += v;
             samples.push_back({length, v, std::uint8_t(li)});
           }
         }
-        ++n;
-        // Welford's running mean and variance of the per-sample estimate.
-        const double delta = value - mean;
-        mean += delta / n;
-        m2 += delta * (value - mean);
-        if (n >= kMinIndirectSamples && (n - kMinIndirectSamples) % kIndirectBatch == 0) {
-          if (mean <= 0.0) {
-            if (n >= kZeroIndirectSamples) break;
-          } else if (std::sqrt(m2 / (n - 1) / n) <= target * mean) {
-            break;
-          }
+        n += replicates;
+        if (n < kMinIndirectSamples || rounds < next_test) continue;
+        next_test = std::max(rounds + 1, std::uint32_t(std::ceil(rounds * kTestGrowth)));
+        double mean = 0;
+        for (std::uint32_t k = 0; k < replicates; ++k) mean += replicate_sum[k] / rounds;
+        mean /= replicates;
+        if (mean <= 0.0) {
+          if (n >= kZeroIndirectSamples) break;
+          continue;
         }
+        if (replicates < 2) continue;
+        double var = 0;
+        for (std::uint32_t k = 0; k < replicates; ++k) {
+          const double e = replicate_sum[k] / rounds - mean;
+          var += e * e;
+        }
+        var /= (replicates - 1);
+        if (std::sqrt(var / replicates) <= target * mean) break;
       }
       for (std::size_t k = first_sample; k < samples.size(); ++k) samples[k].weight /= n;
       row.indirect_samples += n;
@@ -726,9 +745,13 @@ Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
-const RenderStatistics& Renderer::statistics() const noexcept { return impl_->stats; }
+const RenderStatistics& Renderer::statistics() const noexcept {
+  return impl_->stats;
+}
 
-void Renderer::set_thread_count(std::uint32_t threads) noexcept { impl_->thread_count = threads; }
+void Renderer::set_thread_count(std::uint32_t threads) noexcept {
+  impl_->thread_count = threads;
+}
 
 void Renderer::render(double time_s, TransientImage& out, const ProgressCallback& progress) {
   Impl& im = *impl_;
