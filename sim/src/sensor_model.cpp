@@ -13,12 +13,16 @@
 #include "tofpipe/sim/sensor_model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "noise.hpp"
@@ -192,6 +196,15 @@ struct FieldKey {
 
 }  // namespace
 
+/// What expose() hands to the rows (all of it lives on expose()'s stack).
+struct SensorExposeJob {
+  std::uint64_t frame_index;
+  std::uint16_t* images;
+  const std::complex<float>* rotated;
+  const bool* use_mean;
+};
+class SensorRowPool;
+
 struct SensorModel::Impl {
   // ---- configuration (constructor) ----
   SensorSpec spec;
@@ -226,6 +239,10 @@ struct SensorModel::Impl {
   std::vector<float> dc;                    // [e], quads × pixels
   std::vector<std::complex<float>> fields;  // field × pixels
   bool prepared = false;
+  std::unique_ptr<SensorRowPool> pool;  // extra threads (set_thread_count); null = the caller alone
+
+  std::uint32_t expose_rows(const SensorExposeJob& job, std::uint32_t row_begin_index,
+                            std::uint32_t row_end_index) const noexcept;
 
   double clocked(double hz, double ppm) const noexcept { return hz * (1.0 + ppm * 1e-6); }
 
@@ -333,6 +350,85 @@ struct SensorModel::Impl {
     const double tt = t > 0 ? t : 0.0;
     return rate / (kTwoPi * base_frequency_hz) * tau * -std::expm1(-tt / tau);
   }
+};
+
+/// A fixed set of worker threads that share expose()'s rows with the calling thread: blocks of
+/// kRowsPerTask rows handed out by an atomic counter. Waking and waiting use one mutex and two
+/// condition variables (no allocation per run). One run at a time (expose() is not re-entrant).
+class SensorRowPool {
+ public:
+  explicit SensorRowPool(unsigned workers) {
+    threads_.reserve(workers);
+    for (unsigned i = 0; i < workers; ++i) threads_.emplace_back([this] { work(); });
+  }
+  ~SensorRowPool() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& t : threads_) t.join();
+  }
+  SensorRowPool(const SensorRowPool&) = delete;
+  SensorRowPool& operator=(const SensorRowPool&) = delete;
+  unsigned workers() const noexcept { return unsigned(threads_.size()); }
+
+  std::uint32_t run(const SensorModel::Impl& model, const SensorExposeJob& job) noexcept {
+    {
+      std::lock_guard lock(mutex_);
+      model_ = &model;
+      job_ = &job;
+      next_.store(0, std::memory_order_relaxed);
+      saturated_.store(0, std::memory_order_relaxed);
+      active_ = std::uint32_t(threads_.size());
+      ++generation_;
+    }
+    wake_.notify_all();
+    take_rows();
+    std::unique_lock lock(mutex_);
+    done_.wait(lock, [this] { return active_ == 0; });
+    return saturated_.load(std::memory_order_relaxed);
+  }
+
+ private:
+  static constexpr std::uint32_t kRowsPerTask = 8;
+
+  void take_rows() noexcept {
+    const std::uint32_t rows = model_->height;
+    std::uint32_t saturated = 0;
+    for (;;) {
+      const std::uint32_t begin = next_.fetch_add(kRowsPerTask, std::memory_order_relaxed);
+      if (begin >= rows) break;
+      saturated += model_->expose_rows(*job_, begin, std::min(rows, begin + kRowsPerTask));
+    }
+    saturated_.fetch_add(saturated, std::memory_order_relaxed);
+  }
+
+  void work() noexcept {
+    std::uint64_t seen = 0;
+    for (;;) {
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+      }
+      take_rows();
+      std::lock_guard lock(mutex_);
+      if (--active_ == 0) done_.notify_one();
+    }
+  }
+
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  bool stop_ = false;
+  std::uint64_t generation_ = 0;
+  std::uint32_t active_ = 0;
+  const SensorModel::Impl* model_ = nullptr;
+  const SensorExposeJob* job_ = nullptr;
+  std::atomic<std::uint32_t> next_{0};
+  std::atomic<std::uint32_t> saturated_{0};
 };
 
 SensorModel::SensorModel(const Scene& scene, std::uint32_t camera) : impl_(new Impl) {
@@ -597,6 +693,18 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
     use_mean[qi] = identity;
   }
 
+  SensorExposeJob job{frame_index, quad_images.data(), rotated.data(), use_mean.data()};
+  out.saturated_pixels = m.pool ? m.pool->run(m, job) : m.expose_rows(job, 0, m.height);
+}
+
+/// Rows [row_begin_index, row_end_index) of every quad: means, noise, ADC. Returns the count of
+/// saturated pixel·quads. Each (frame, quad, row) draws from its own generator, so the result
+/// does not depend on which thread runs which rows.
+std::uint32_t SensorModel::Impl::expose_rows(const SensorExposeJob& job,
+                                             std::uint32_t row_begin_index,
+                                             std::uint32_t row_end_index) const noexcept {
+  const Impl& m = *this;
+  const std::size_t nq = m.quads.size();
   const double inv_gain = 1.0 / m.spec.conversion_gain_e_per_dn;
   const double black = m.spec.black_level_dn;
   const double full_well = m.spec.full_well_electrons;
@@ -605,19 +713,19 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
   const double read_variance = read_noise * read_noise;
   const bool fused = shot && read_noise >= kFuseReadNoiseAbove;
   const double max_dn = m.max_dn;
+
   std::uint32_t saturated = 0;
   std::array<float, kChunk> mu;
-
-  for (std::uint32_t row = 0; row < m.height; ++row) {
+  for (std::uint32_t row = row_begin_index; row < row_end_index; ++row) {
     for (std::size_t qi = 0; qi < nq; ++qi) {
       detail::Xoshiro256pp rng(
-          detail::hash_key({m.seed, m.camera, frame_index, qi, row, kStreamNoise}));
+          detail::hash_key({m.seed, m.camera, job.frame_index, qi, row, kStreamNoise}));
       const Impl::Quad& quad = m.quads[qi];
       const std::size_t row_begin = qi * m.pixels + std::size_t(row) * m.width;
-      std::uint16_t* image = quad_images.data() + row_begin;
+      std::uint16_t* image = job.images + row_begin;
       for (std::uint32_t x0 = 0; x0 < m.width; x0 += kChunk) {
         const std::uint32_t n = std::min<std::uint32_t>(kChunk, m.width - x0);
-        if (use_mean[qi]) {
+        if (job.use_mean[qi]) {
           const float* mean = m.mean_f.data() + row_begin + x0;
           for (std::uint32_t i = 0; i < n; ++i) mu[i] = mean[i];
         } else {
@@ -627,7 +735,7 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
           for (std::uint32_t c = quad.first; c < quad.first + quad.count; ++c) {
             const std::complex<float>* field =
                 m.fields.data() + m.components[c].field * m.pixels + pixel0;
-            const float re = rotated[c].real(), im = rotated[c].imag();
+            const float re = job.rotated[c].real(), im = job.rotated[c].imag();
             for (std::uint32_t i = 0; i < n; ++i)
               mu[i] += re * field[i].real() - im * field[i].imag();
           }
@@ -665,7 +773,7 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
       }
     }
   }
-  out.saturated_pixels = saturated;
+  return saturated;
 }
 
 double SensorModel::expected_dn(std::size_t quad, std::size_t pixel) const noexcept {
@@ -734,6 +842,16 @@ double SensorModel::zeroth_moment_gain(std::span<const QuadDrive> quads) const n
     return (unit_electrons(*constant) - unit_electrons(*off)) / m.spec.conversion_gain_e_per_dn;
   const double first = four_bucket_gain(1);  // ZerothMoment::estimated: the b_1 quads' scale
   return first >= 0 ? first : 0.0;
+}
+
+void SensorModel::set_thread_count(unsigned threads) {
+  require(threads >= 1 && threads <= 64, "sensor model thread count", "1..64", threads);
+  impl_->pool.reset();
+  if (threads > 1) impl_->pool = std::make_unique<SensorRowPool>(threads - 1);
+}
+
+unsigned SensorModel::thread_count() const noexcept {
+  return impl_->pool ? impl_->pool->workers() + 1 : 1;
 }
 
 std::uint16_t SensorModel::saturation_level() const noexcept {

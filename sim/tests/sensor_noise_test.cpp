@@ -262,8 +262,10 @@ TEST(SensorNoise, DeterministicPerSeedAndFrame) {
   Scene scene = flat_scene(200, 6.0);
   scene.cameras[0].sensor.fpn_amplitude = 0.03;
   const auto quads = two_quads();
-  auto take = [&](const Scene& s, std::uint64_t frame) {
+  auto take = [&](const Scene& s, std::uint64_t frame, unsigned threads = 1) {
     SensorModel model(s, 0);
+    model.set_thread_count(threads);
+    EXPECT_EQ(model.thread_count(), threads);
     model.precompute(empty_image(), quads);
     std::vector<std::uint16_t> dn(2 * kWidth * kHeight);
     model.expose(frame, quads, dn);
@@ -271,6 +273,8 @@ TEST(SensorNoise, DeterministicPerSeedAndFrame) {
   };
   const auto a = take(scene, 17);
   EXPECT_EQ(a, take(scene, 17));
+  EXPECT_EQ(a, take(scene, 17, 2));  // rows split over a pool: the same bytes
+  EXPECT_EQ(a, take(scene, 17, 5));
   const auto b = take(scene, 18);
   std::size_t differ = 0;
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i] ? 1 : 0;
@@ -311,6 +315,7 @@ TEST(SensorNoise, ExposeDoesNotAllocate) {
     q.sensor.phase_steps = 8;
   }
   SensorModel model(scene, 0);
+  model.set_thread_count(2);  // also through the worker pool
   model.precompute(image, quads);
   std::vector<std::uint16_t> dn(2 * kWidth * kHeight);
   ExposureInfo info;

@@ -109,6 +109,12 @@ class SensorModel {
   /// quads. Not a hot path (allocates a little).
   double zeroth_moment_gain(std::span<const QuadDrive> quads) const noexcept;
 
+  /// Threads that expose() splits its rows over, the caller included (default 1: no pool).
+  /// Creates the fixed worker pool here (allocates; not while expose() runs; 1..64, else throws
+  /// std::invalid_argument). The output does not depend on it.
+  void set_thread_count(unsigned threads);
+  unsigned thread_count() const noexcept;
+
   std::uint16_t saturation_level() const noexcept;  ///< 2^adc_bits − 1 [DN]
   /// Per-pixel fixed-pattern delay of the modulation chain [s]: phase 2π·ν·delay at frequency ν
   /// (SensorSpec::fpn_phase_rad is its RMS in phase at the camera's base frequency).
@@ -116,6 +122,7 @@ class SensorModel {
   std::span<const float> fpn_gain() const noexcept;  ///< per pixel [1]
 
  private:
+  friend class SensorRowPool;  // expose()'s worker threads (sensor_model.cpp)
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
