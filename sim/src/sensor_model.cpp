@@ -285,10 +285,12 @@ struct SensorModel::Impl {
         for (std::uint32_t hl = 1; hl <= detail::kMaxHarmonic; ++hl) {
           if (light_c[hl] == 0) continue;
           const double beat = hs * fs - hl * fl;
-          // |Γ| ≤ 1/(π|Δ|T) for a beat; ≈ |F_h| for static light (moving returns: ≤ 1).
+          // |Γ| ≤ n/(π|Δ|T) for a beat (each of the n sub-exposures contributes at most
+          // 1/(π|Δ|T)); = |F_h| for static light; ≤ 1 for moving returns.
           double attenuation = 1.0;
           if (beat != 0.0)
-            attenuation = std::min(1.0, 1.0 / (std::numbers::pi * std::fabs(beat) * exposure));
+            attenuation = std::min(
+                1.0, double(table.count) / (std::numbers::pi * std::fabs(beat) * exposure));
           else if (!moving[l])
             attenuation = std::abs(scheme);
           if (std::fabs(sensor_c[hs] * light_c[hl]) * attenuation <=

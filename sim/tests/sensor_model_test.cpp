@@ -172,6 +172,8 @@ TEST(SensorModelDemodulation, PureSinusoidGivesAnalyticMoments) {
   std::vector<QuadDrive> zeroth;
   four_buckets(zeroth, quad(0.9e6, 0.9e6, 0, exposure, 0, 0));
   EXPECT_NEAR(model.zeroth_moment_gain(zeroth), gain, 1e-9 * gain);
+  // ZerothMoment::estimated (no frequency_index 0 quads): the scale of the b_1 quads.
+  EXPECT_NEAR(model.zeroth_moment_gain(quads), gain, 1e-9 * gain);
 }
 
 // An ambient light, the DC of the light and the black level cancel in both differences
