@@ -3,3 +3,4 @@
 # MESE dense density samples/s. Run: build/bench/core_bench (results in docs/benchmarks.md).
 tofpipe_benchmark(core_bench core_bench.cpp LIBS tofpipe::core)
 tofpipe_benchmark(transport_bench transport_bench.cpp LIBS tofpipe::transport tofpipe::msgs)
+tofpipe_benchmark(sim_bench sim_bench.cpp LIBS tofpipe::sim)

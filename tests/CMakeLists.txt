@@ -11,3 +11,8 @@ tofpipe_test(launch_graph_test launch_graph_test.cpp
 foreach(test launch_errors_test launch_graph_test)
   add_dependencies(${test} tofpipe tofpipe_nodes)
 endforeach()
+if(TARGET tofpipe_node_sim)
+  tofpipe_test(sim_node_test sim_node_test.cpp
+    LIBS tofpipe::launcher tofpipe::transport tofpipe::sim LABELS roudi RUN_SERIAL TIMEOUT 180)
+  add_dependencies(sim_node_test tofpipe tofpipe_node_sim)
+endif()

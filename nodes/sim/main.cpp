@@ -14,13 +14,19 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
+#include "frame_workers.hpp"
 #include "tofpipe/msgs/capture_plan.hpp"
 #include "tofpipe/msgs/ground_truth.hpp"
 #include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/runtime/node.hpp"
+#include "tofpipe/sim/capture_plan.hpp"
 #include "tofpipe/sim/progress_bar.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
 #include "tofpipe/sim/simulator.hpp"
@@ -89,6 +95,8 @@ int run(Node& node) {
       "stop after this many frames (0: run until stopped)");
   const std::string plan_topic = node.declare_string("plan_topic", "/tofpipe/capture_plan",
                                                      "CapturePlan topic to follow (empty: none)");
+  const auto threads = node.declare<std::int64_t>(
+      "threads", 2, "", 1, 8, "frames filled in parallel, one Simulator each (2 on 2 cores)");
 
   // ---- setup: scene and simulator (before any topic: a bad scene exits 2 without RouDi) ----
   const std::string scene_path = resolve_scene_path(scene_param);
@@ -102,15 +110,20 @@ int run(Node& node) {
   const std::uint32_t camera = find_camera(scene, camera_param);
   const std::string camera_name = scene.cameras[camera].name;
   check_topic_segment(camera_name);
-  std::optional<tofpipe::sim::Simulator> simulator;
+  // One Simulator per worker (frame_workers.hpp); each is deterministic, so N of them give the
+  // frames one would.
+  std::vector<std::unique_ptr<tofpipe::sim::Simulator>> sims;
   try {
-    simulator.emplace(scene, tofpipe::sim::SimulatorOptions{.camera = camera, .loop = loop});
+    for (std::int64_t w = 0; w < threads; ++w) {
+      sims.push_back(std::make_unique<tofpipe::sim::Simulator>(
+          scene, tofpipe::sim::SimulatorOptions{.camera = camera, .loop = loop}));
+    }
   } catch (const std::invalid_argument& e) {
     throw ConfigError(std::string("sim: scene ") + scene_path + ": " + e.what());
   } catch (const tofpipe::sim::SceneError& e) {
     throw ConfigError(std::string("sim: scene ") + scene_path + ": " + e.what());
   }
-  tofpipe::sim::Simulator& sim = *simulator;
+  tofpipe::sim::Simulator& sim = *sims.front();
   const double rate_hz = rate_param > 0.0 ? rate_param : 1.0 / sim.frame_period_s();
 
   // ---- setup: topics ----
@@ -129,10 +142,32 @@ int run(Node& node) {
 
   // ---- setup: the pre-render (NodeStatus keeps being published from the progress callback) ----
   tofpipe::sim::ProgressBar bar("sim: render " + scene.name);
-  sim.prepare([&](std::uint64_t done, std::uint64_t total) {
-    bar(done, total);
-    node.housekeeping();
-  });
+  {
+    // The other workers' Simulators render alongside (same scene: the same render).
+    std::vector<std::thread> others;
+    std::vector<std::string> errors(sims.size());
+    for (std::size_t w = 1; w < sims.size(); ++w) {
+      others.emplace_back([&, w] {
+        try {
+          sims[w]->prepare();
+        } catch (const std::exception& e) {
+          errors[w] = e.what();
+        }
+      });
+    }
+    try {
+      sim.prepare([&](std::uint64_t done, std::uint64_t total) {
+        bar(done, total);
+        node.housekeeping();
+      });
+    } catch (const std::exception& e) {
+      errors[0] = e.what();
+    }
+    for (auto& t : others) t.join();
+    for (const auto& e : errors) {
+      if (!e.empty()) throw std::runtime_error("sim: pre-render failed: " + e);
+    }
+  }
   bar.finish();
   node.log().info(
       "pre-render {:.2f} s ({}); publishing {} and {} at {} ({} Hz), frames {}", bar.elapsed_s(),
@@ -140,39 +175,84 @@ int run(Node& node) {
       truth_out.topic(), realtime ? "real-time rate" : "as fast as possible", rate_hz,
       frames == 0 ? std::string("until stopped") : std::to_string(frames));
 
-  // ---- run ----
+  // ---- run: worker w fills frames w, w + N, ...; this thread publishes them in order ----
+  using RawLoan = tofpipe::transport::Loan<tofpipe::msgs::RawFrame>;
+  using TruthLoan = tofpipe::transport::Loan<tofpipe::msgs::GroundTruth>;
+  const std::size_t n = sims.size();
+  std::vector<std::optional<RawLoan>> raw_loans(n);
+  std::vector<std::optional<TruthLoan>> truth_loans(n);
+  std::vector<std::uint64_t> slot_index(n, 0);
+  std::vector<bool> slot_plan_due(n, false);
+  std::unique_ptr<tofpipe::msgs::CapturePlan> latest_plan;
   std::uint64_t published = 0;
-  auto tick = [&](std::uint64_t index) {
-    if (plan_in) {
-      while (true) {
-        auto sample = plan_in->take();
-        if (!sample) break;
-        const tofpipe::msgs::CapturePlan& plan = *sample.value();
-        const std::string why = sim.set_plan(plan);
-        if (why.empty()) {
-          node.log().info("capture plan {} (revision {}) accepted from {}", plan.plan_id,
-                          plan.header.sequence, plan_in->topic());
-        } else {
-          node.set_message("capture plan " + std::to_string(plan.plan_id) + " rejected: " + why);
-        }
-      }
+  std::uint64_t next_index = 0;  // the next frame index to hand to a worker
+  tofpipe::nodes::FrameWorkers workers(n);
+
+  auto assign = [&](std::size_t w) {
+    if (frames != 0 && next_index >= frames) return;
+    const std::uint64_t index = next_index++;
+    if (slot_plan_due[w] && latest_plan) {
+      sims[w]->set_plan(*latest_plan);  // checked on arrival; this worker is idle now
+      slot_plan_due[w] = false;
     }
     auto raw = raw_out.loan();
     auto truth = truth_out.loan();
     if (!raw || !truth) {
       node.set_message(std::string("loan failed: ") + std::string(tofpipe::transport::to_string(
                                                           !raw ? raw.code() : truth.code())));
+      return;  // this frame is dropped: a sequence gap downstream
+    }
+    raw_loans[w].emplace(std::move(raw.value()));
+    truth_loans[w].emplace(std::move(truth.value()));
+    slot_index[w] = index;
+    tofpipe::msgs::RawFrame* raw_message = &**raw_loans[w];
+    tofpipe::msgs::GroundTruth* truth_message = &**truth_loans[w];
+    tofpipe::sim::Simulator* worker_sim = sims[w].get();
+    workers.assign(w, [=] { worker_sim->frame(index, *raw_message, *truth_message); });
+  };
+  for (std::size_t w = 0; w < n; ++w) assign(w);
+
+  std::size_t turn = 0;  // the worker whose frame is published next (index order)
+  auto tick = [&](std::uint64_t) {
+    if (plan_in) {
+      while (true) {
+        auto sample = plan_in->take();
+        if (!sample) break;
+        const tofpipe::msgs::CapturePlan& plan = *sample.value();
+        const std::string why = tofpipe::sim::check_plan(scene, plan);
+        if (why.empty()) {
+          latest_plan = std::make_unique<tofpipe::msgs::CapturePlan>(plan);
+          std::fill(slot_plan_due.begin(), slot_plan_due.end(), true);
+          node.log().info("capture plan {} (revision {}) from {}: applied from frame {}",
+                          plan.plan_id, plan.header.sequence, plan_in->topic(), next_index);
+        } else {
+          node.set_message("capture plan " + std::to_string(plan.plan_id) + " rejected: " + why);
+        }
+      }
+    }
+    const std::size_t w = turn;
+    turn = (turn + 1) % n;
+    std::string error;
+    if (!workers.wait(w, error)) {
+      assign(w);  // it had no loan last time: try again
       return;
     }
-    const std::uint64_t stamp = tofpipe::transport::monotonic_now_ns();
-    sim.frame(index, *raw.value(), *truth.value(), stamp);
-    raw_out.publish(std::move(raw.value()));
-    truth_out.publish(std::move(truth.value()));
+    if (!error.empty()) {
+      throw std::runtime_error("sim: frame " + std::to_string(slot_index[w]) + ": " + error);
+    }
+    // The frame represents the scene at this tick: stamp it now (mid-exposure of quad 0).
+    sims[w]->stamp(**raw_loans[w], **truth_loans[w], tofpipe::transport::monotonic_now_ns());
+    raw_out.publish(std::move(*raw_loans[w]));
+    truth_out.publish(std::move(*truth_loans[w]));
+    raw_loans[w].reset();
+    truth_loans[w].reset();
     ++published;
     if (frames != 0 && published >= frames) {
       node.log().info("published {} frames: done", published);
       tofpipe::runtime::request_shutdown();
+      return;
     }
+    assign(w);
   };
   if (realtime) return node.spin_at(rate_hz, tick);
   node.set_running();

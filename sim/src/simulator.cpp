@@ -280,22 +280,28 @@ void Simulator::frame(std::uint64_t index, msgs::RawFrame& raw, msgs::GroundTrut
   raw.height = s.height;
   raw.quad_count = count;
   raw.saturation_level = s.sensors[cycle_frame].saturation_level();
-  const double first_half_exposure_ns = count > 0 ? 0.5e9 * base[0].sensor.exposure_s : 0.0;
-  for (std::uint32_t q = 0; q < Limits::MAX_QUADS; ++q) {
-    if (q >= count) {
-      raw.quads[q] = msgs::QuadSettings{};
-      continue;
-    }
-    raw.quads[q] = base[q].sensor;
-    // stamp_capture_ns is mid-exposure of the first quad (msgs/Header.msg).
-    raw.quads[q].stamp_exposure_start_ns =
-        capture_stamp_ns == 0 ? 0
-                              : static_cast<std::uint64_t>(
-                                    static_cast<double>(capture_stamp_ns) - first_half_exposure_ns +
-                                    base[q].sensor.exposure_slot * s.plan->slot_duration_s * 1e9);
-  }
+  for (std::uint32_t q = count; q < Limits::MAX_QUADS; ++q) raw.quads[q] = msgs::QuadSettings{};
+  for (std::uint32_t q = 0; q < count; ++q) raw.quads[q] = base[q].sensor;
   fill_header(truth.header);
   copy_truth(s.truth, s.width, s.height, truth);
+  stamp(raw, truth, capture_stamp_ns);
+}
+
+void Simulator::stamp(msgs::RawFrame& raw, msgs::GroundTruth& truth,
+                      std::uint64_t capture_stamp_ns) const noexcept {
+  raw.header.stamp_capture_ns = capture_stamp_ns;
+  truth.header.stamp_capture_ns = capture_stamp_ns;
+  const std::uint32_t count = std::min<std::uint32_t>(raw.quad_count, Limits::MAX_QUADS);
+  const double first_half_exposure_ns = count > 0 ? 0.5e9 * raw.quads[0].exposure_s : 0.0;
+  const double slot_ns = impl_->plan->slot_duration_s * 1e9;
+  for (std::uint32_t q = 0; q < count; ++q) {
+    // stamp_capture_ns is mid-exposure of the first quad (msgs/Header.msg); 0 stays "no stamp".
+    raw.quads[q].stamp_exposure_start_ns =
+        capture_stamp_ns == 0 ? 0
+                              : static_cast<std::uint64_t>(static_cast<double>(capture_stamp_ns) -
+                                                           first_half_exposure_ns +
+                                                           raw.quads[q].exposure_slot * slot_ns);
+  }
 }
 
 double Simulator::frame_period_s() const noexcept {

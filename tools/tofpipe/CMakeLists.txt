@@ -19,7 +19,17 @@ if(TOFPIPE_CLI_MOMENTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/moments_command.cp
   endif()
   set(TOFPIPE_CLI_HAS_MOMENTS 1)
 endif()
+# `tofpipe sim render|scenes` (sim_command.cpp, on tofpipe::sim).
+if(TARGET tofpipe::sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_command.cpp)
+  list(APPEND TOFPIPE_CLI_SOURCES sim_command.cpp)
+  list(APPEND TOFPIPE_CLI_LIBS tofpipe::sim)
+  set(TOFPIPE_CLI_HAS_SIM 1)
+endif()
 tofpipe_executable(tofpipe SOURCES ${TOFPIPE_CLI_SOURCES} LIBS ${TOFPIPE_CLI_LIBS})
+if(TOFPIPE_CLI_HAS_SIM)
+  target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_SIM=1
+                                             TOFPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 if(TOFPIPE_CLI_HAS_MOMENTS)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_MOMENTS=1)
 endif()

@@ -1,6 +1,6 @@
 // `tofpipe`: the command line of the pipeline. Subcommands: launch, topic list|hz|echo,
-// node list, doctor, moments. Exit codes are the same for all (tofpipe/runtime/exit_code.hpp):
-// 0 ok, 1 runtime failure, 2 usage/config error, 3 dependency unavailable, 4 a node failed.
+// node list, doctor, moments, sim render|scenes. Exit codes are the same for all
+// (tofpipe/runtime/exit_code.hpp): 0 ok, 1 runtime failure, 2 usage/config error, 3 dependency unavailable, 4 a node failed.
 #include <cstdio>
 #include <exception>
 
@@ -11,6 +11,9 @@
 #include "tofpipe/runtime/exit_code.hpp"
 #ifdef TOFPIPE_CLI_HAS_MOMENTS
 #include "moments_command.hpp"
+#endif
+#ifdef TOFPIPE_CLI_HAS_SIM
+#include "sim_command.hpp"
 #endif
 
 int main(int argc, char** argv) {
@@ -27,6 +30,9 @@ int main(int argc, char** argv) {
   tofpipe::cli::add_doctor_command(app);
 #ifdef TOFPIPE_CLI_HAS_MOMENTS
   tofpipe::cli::add_moments_command(app);
+#endif
+#ifdef TOFPIPE_CLI_HAS_SIM
+  tofpipe::cli::add_sim_command(app);
 #endif
   try {
     app.parse(argc, argv);

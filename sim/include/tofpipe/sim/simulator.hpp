@@ -55,6 +55,12 @@ class Simulator {
   void frame(std::uint64_t index, msgs::RawFrame& raw, msgs::GroundTruth& truth,
              std::uint64_t capture_stamp_ns = 0);
 
+  /// Sets the capture stamps of a frame this Simulator filled: header.stamp_capture_ns (raw and
+  /// truth) = capture_stamp_ns, the mid-exposure of the first quad, and each quad's
+  /// stamp_exposure_start_ns from its exposure slot (a pipelined node stamps at publish time).
+  void stamp(msgs::RawFrame& raw, msgs::GroundTruth& truth,
+             std::uint64_t capture_stamp_ns) const noexcept;
+
   double frame_period_s() const noexcept;
   const Scene& scene() const noexcept;
   std::uint32_t camera() const noexcept;
