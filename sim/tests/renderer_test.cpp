@@ -267,6 +267,54 @@ TEST(RendererMirror, ImagePathLengthsAreExactForOneAndTwoMirrors) {
   EXPECT_GT(renderer.statistics().mirror_returns, 0u);
 }
 
+TEST(RendererMirror, GlossyMirrorSpreadsTheImageReturnIntoAnEmg) {
+  // Small-slope glossy mirror (docs/sim-light-transport.md): with slopes α ~ N(0, σ²) per axis
+  // the extra path is 2h(α∥² + cos²θ α⊥²), h = ab/(a+b) (a: image source → mirror point,
+  // b: mirror point → receiver, unfolded), matched by an EMG of equal mean and variance:
+  // decay τ = 2hσ²(1 + cos²θ), Gaussian σ_g = 2hσ²(1 − cos²θ); the weight stays the perfect
+  // mirror's (the lobe integrates to it). Two glossy bounces add τ and σ_g².
+  MirrorWall mw;
+  const double roughness = 0.04;
+  mw.scene.materials[1].roughness_rad = roughness;
+  TransientImage im;
+  Renderer(mw.scene, 0).render(0.0, im);
+  MirrorWall perfect;
+  TransientImage ref;
+  Renderer(perfect.scene, 0).render(0.0, ref);
+  const std::size_t p = 14 * 33 + 12;
+  const auto r = returns_of(im, p), rr = returns_of(ref, p);
+  ASSERT_EQ(r.size(), 5u);
+  ASSERT_EQ(rr.size(), 5u);
+  const glm::dvec3 d = pixel_direction(mw.scene, 12, 14);
+  const glm::dvec3 b = (3.0 / d.z) * d;
+  int single = 0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    EXPECT_EQ(r[k].path_length_m, rr[k].path_length_m);
+    EXPECT_NEAR(r[k].weight, rr[k].weight, 1e-6 * rr[k].weight);
+    if (r[k].bounces == 0) {
+      EXPECT_EQ(r[k].kind, ReturnKind::dirac);
+      continue;
+    }
+    EXPECT_EQ(r[k].kind, ReturnKind::emg);
+    if (r[k].bounces != 1) continue;
+    // Which mirror: the return's length tells (the pixel is off the centre column).
+    const double camera = glm::length(b);
+    const double mx =
+        std::abs(folded_path(b, {1.0}).length + camera - r[k].path_length_m) < 1e-4 ? 1.0 : -1.0;
+    const glm::dvec3 image(2 * mx, 0, 0);
+    const double s = (mx - b.x) / (image.x - b.x);
+    const glm::dvec3 x = b + s * (image - b);
+    const double a = glm::length(x), unfolded = glm::length(b - image);
+    const double h = a * (unfolded - a) / unfolded;
+    const double c = std::abs(x.x) / a;  // |incoming · n|, n = ∓x
+    const double s2 = roughness * roughness;
+    EXPECT_NEAR(r[k].decay_m, 2 * h * s2 * (1 + c * c), 1e-6 * h * s2);
+    EXPECT_NEAR(r[k].sigma_m, 2 * h * s2 * (1 - c * c), 1e-6 * h * s2);
+    ++single;
+  }
+  EXPECT_EQ(single, 2);
+}
+
 TEST(RendererMirror, OccludedMirrorPathIsAbsent) {
   // A small blocker on the segment (M1 reflection point) → light of pixel (12, 12)'s M1 chain:
   // that return disappears, every other stays. (Off the centre column, so the M1 and M2 chains

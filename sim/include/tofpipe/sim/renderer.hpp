@@ -48,7 +48,9 @@ class Renderer {
 
   /// Renders the camera's transients and ground truth at scene time `time_s` [s] (objects at
   /// their moved poses; path rates from their velocities). Deterministic for the scene seed and
-  /// time. Allocates only when `out` has the wrong size.
+  /// time; bit-identical for any thread count. Setup-rate code (static scenes render once): it
+  /// allocates per-row scratch and resizes `out` on every call. `progress` runs on the calling
+  /// thread, once per finished row (done, total rows).
   void render(double time_s, TransientImage& out, const ProgressCallback& progress = {});
 
   const RenderStatistics& statistics() const noexcept;

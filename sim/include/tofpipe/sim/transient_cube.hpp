@@ -1,7 +1,8 @@
 // External transient cubes (issue 4 §1): a time-resolved impulse response per pixel rendered by
 // another transient renderer, read from NumPy .npy (shape (H, W, T), float32/float64, C order) or
-// OpenEXR (one channel per time bin "t0000".."tNNNN", or a single-channel tiled image of width
-// W·T — see docs/sim.md), with its bin width in optical path length [m].
+// OpenEXR (a scanline image of width W and height H with one FLOAT channel per time bin, named
+// "t0000", "t0001", … — four digits at least, no other channels; HALF channels are read too; see
+// docs/sim-light-transport.md), with its bin width in optical path length [m].
 #pragma once
 
 #include <cstdint>
