@@ -184,6 +184,14 @@ void Renderer::Impl::validate_and_prepare() {
       !std::isfinite(c.intrinsics.fy))
     fail(detail::format_text("{}.intrinsics: fx = {}, fy = {} must be finite and >= 0", cl,
                              c.intrinsics.fx, c.intrinsics.fy));
+  // A zero (or non-finite) quaternion would turn every ray of the camera / light / object into NaN.
+  const auto check_orientation = [&](const glm::dquat& q, const std::string& what) {
+    const double norm = glm::length(q);
+    if (!(norm > 1e-9) || !std::isfinite(norm))
+      fail(detail::format_text("{}.pose.orientation = ({}, {}, {}, {}): not a rotation", what, q.w,
+                               q.x, q.y, q.z));
+  };
+  check_orientation(c.pose.orientation, cl);
   if (scene.lights.size() > 256)
     fail(detail::format_text("scene '{}': {} lights, at most 256 (PathReturn::light is 8 bit)",
                              scene.name, scene.lights.size()));
@@ -196,6 +204,7 @@ void Renderer::Impl::validate_and_prepare() {
     if (!(l.beam_half_angle_deg > 0.0 && l.beam_half_angle_deg <= 180.0))
       fail(detail::format_text("{}.beam_half_angle_deg = {}: must lie in (0, 180]", ll,
                                l.beam_half_angle_deg));
+    if (!l.colocated) check_orientation(l.pose.orientation, ll);
     if (l.colocated && (l.device < 0 || std::size_t(l.device) >= scene.cameras.size()))
       fail(detail::format_text("{}.device = {}: a colocated light needs a camera (scene has {})",
                                ll, l.device, scene.cameras.size()));
@@ -222,6 +231,7 @@ void Renderer::Impl::validate_and_prepare() {
     if (o.material >= scene.materials.size())
       fail(detail::format_text("{}.material = {}: no such material ({} materials)",
                                object_label(scene, i), o.material, scene.materials.size()));
+    check_orientation(o.pose.orientation, object_label(scene, i));
     const MaterialSpec& m = scene.materials[o.material];
     if (m.kind == MaterialKind::mirror) {
       if (o.shape == ShapeKind::sphere)

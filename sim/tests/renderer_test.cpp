@@ -401,6 +401,37 @@ TEST(RendererMirror, SphereMirrorIsRejectedWithItsName) {
   }
 }
 
+TEST(RendererValidation, BadSceneValuesNameTheFieldAndValue) {
+  const auto message = [](const Scene& s) {
+    try {
+      Renderer renderer(s, 0);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Scene s = base_scene(8, 6);
+  s.objects.push_back(plane("wall", {0, 0, 2}, glm::dquat(0, 0, 0, 0), 0));
+  EXPECT_NE(message(s).find("objects[0] ('wall').pose.orientation"), std::string::npos)
+      << message(s);
+  s.objects[0].pose.orientation = glm::dquat(1, 0, 0, 0);
+  s.objects[0].material = 3;
+  EXPECT_NE(message(s).find("material = 3"), std::string::npos) << message(s);
+  s.objects[0].material = 0;
+  s.materials[0].albedo = 1.5;
+  EXPECT_NE(message(s).find("albedo = 1.5"), std::string::npos) << message(s);
+  s.materials[0].albedo = 0.5;
+  s.render.bin_width_m = 0;
+  EXPECT_NE(message(s).find("render.bin_width_m = 0"), std::string::npos) << message(s);
+  s.render.bin_width_m = 0.02;
+  s.lights[0].beam_half_angle_deg = 0;
+  EXPECT_NE(message(s).find("lights[0] ('emitter').beam_half_angle_deg = 0"), std::string::npos)
+      << message(s);
+  s.lights[0].beam_half_angle_deg = 90;
+  EXPECT_EQ(message(s), "no error");
+  EXPECT_THROW(Renderer(s, 1), std::invalid_argument);  // no camera 1
+}
+
 // ---- interreflection ------------------------------------------------------------------------
 
 struct CornerReference {
