@@ -780,8 +780,7 @@ void Renderer::render(double time_s, TransientImage& out, const ProgressCallback
   out.time_s = time_s;
   if (!im.scene.synthetic_returns.empty()) {
     im.render_synthetic(out);
-    im.stats.direct_returns = out.pixel_count();
-    im.stats.mirror_returns = out.returns.size() - out.pixel_count();
+    im.stats.direct_returns = out.returns.size();  // synthetic: every listed return, all pixels
     if (progress) progress(1, 1);
     im.stats.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

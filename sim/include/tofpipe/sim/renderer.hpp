@@ -50,7 +50,7 @@ class Renderer {
   /// their moved poses; path rates from their velocities). Deterministic for the scene seed and
   /// time; bit-identical for any thread count. Setup-rate code (static scenes render once): it
   /// allocates per-row scratch and resizes `out` on every call. `progress` runs on the calling
-  /// thread, once per finished row (done, total rows).
+  /// thread as rows finish (done rows, total rows; the last call has done = total).
   void render(double time_s, TransientImage& out, const ProgressCallback& progress = {});
 
   const RenderStatistics& statistics() const noexcept;
