@@ -13,6 +13,7 @@ args:
   loop: {default: true, description: "wrap the scene time at the scene's duration_s"}
   frames: {default: 0, description: "stop after this many frames (0: until stopped)"}
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic to follow"}
+  threads: {default: 2, description: "frames filled in parallel (one Simulator each)"}
 nodes:
   - name: sim
     type: sim
@@ -25,4 +26,5 @@ nodes:
       loop: $(arg loop)
       frames: $(arg frames)
       plan_topic: $(arg plan_topic)
+      threads: $(arg threads)
     restart: never

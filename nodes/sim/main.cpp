@@ -10,7 +10,9 @@
 // A plan from the topic is checked against the scene and applied between frames, or logged and
 // ignored. Deterministic: frame i's noise depends only on (seed, camera, i).
 #include <algorithm>
+#include <atomic>
 #include <cctype>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -140,33 +142,48 @@ int run(Node& node) {
                   scene_path, camera, camera_name, cam.width, cam.height, sim.quad_count(),
                   scene.render.seed);
 
-  // ---- setup: the pre-render (NodeStatus keeps being published from the progress callback) ----
+  // ---- setup: the pre-render (NodeStatus keeps being published meanwhile) ----
   tofpipe::sim::ProgressBar bar("sim: render " + scene.name);
   {
-    // The other workers' Simulators render alongside (same scene: the same render).
-    std::vector<std::thread> others;
-    std::vector<std::string> errors(sims.size());
-    for (std::size_t w = 1; w < sims.size(); ++w) {
-      others.emplace_back([&, w] {
-        try {
-          sims[w]->prepare();
-        } catch (const std::exception& e) {
-          errors[w] = e.what();
+    // The render and the sensor precompute run on a helper thread while this one keeps publishing
+    // NodeStatus (a launcher and `tofpipe node list` see the node alive, STARTING) and draws the
+    // bar. The other workers take the same render (no second render), precomputing in parallel.
+    std::atomic<std::uint64_t> done{0}, total{0};
+    std::atomic<bool> finished{false};
+    std::string error;
+    std::thread helper([&] {
+      try {
+        sim.prepare([&](std::uint64_t d, std::uint64_t t) {
+          total = t;
+          done = d;
+        });
+        std::vector<std::thread> others;
+        std::vector<std::string> errors(sims.size());
+        for (std::size_t w = 1; w < sims.size(); ++w) {
+          others.emplace_back([&, w] {
+            try {
+              sims[w]->prepare_from(sim);
+            } catch (const std::exception& e) {
+              errors[w] = e.what();
+            }
+          });
         }
-      });
+        for (auto& t : others) t.join();
+        for (const auto& e : errors) {
+          if (!e.empty()) error = e;
+        }
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      finished = true;
+    });
+    while (!finished) {
+      node.housekeeping();
+      bar(done.load(), total.load());
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    try {
-      sim.prepare([&](std::uint64_t done, std::uint64_t total) {
-        bar(done, total);
-        node.housekeeping();
-      });
-    } catch (const std::exception& e) {
-      errors[0] = e.what();
-    }
-    for (auto& t : others) t.join();
-    for (const auto& e : errors) {
-      if (!e.empty()) throw std::runtime_error("sim: pre-render failed: " + e);
-    }
+    helper.join();
+    if (!error.empty()) throw std::runtime_error("sim: pre-render failed: " + error);
   }
   bar.finish();
   node.log().info(

@@ -241,6 +241,24 @@ void Simulator::prepare(const ProgressCallback& progress) {
   s.precompute_all();
 }
 
+void Simulator::prepare_from(const Simulator& prepared) {
+  Impl& s = *impl_;
+  const Impl& o = *prepared.impl_;
+  if (!o.rendered || o.options.camera != s.options.camera || o.scene.name != s.scene.name ||
+      o.width != s.width || o.height != s.height) {
+    throw std::invalid_argument(detail::format_text(
+        "Simulator::prepare_from: the source is {} scene '{}' camera {}; this is scene '{}' "
+        "camera {}",
+        o.rendered ? "prepared" : "an unprepared", o.scene.name, o.options.camera, s.scene.name,
+        s.options.camera));
+  }
+  s.apply_pending();
+  s.transient = o.transient;
+  s.rendered = true;
+  s.rendered_time_s = o.rendered_time_s;
+  s.precompute_all();
+}
+
 void Simulator::frame(std::uint64_t index, msgs::RawFrame& raw, msgs::GroundTruth& truth,
                       std::uint64_t capture_stamp_ns) {
   Impl& s = *impl_;

@@ -135,6 +135,25 @@ TEST(Simulator, TheSameSeedGivesIdenticalFramesAndAnotherSeedOtherNoise) {
   EXPECT_TRUE(same_raw(*again.raw, *fb.raw));
 }
 
+TEST(Simulator, PrepareFromAnotherSimulatorGivesItsFramesWithoutRendering) {
+  Simulator a(wall_scene(9), {});
+  a.prepare();
+  Simulator b(wall_scene(9), {});
+  b.prepare_from(a);
+  EXPECT_EQ(b.render_statistics().direct_returns, 0U) << "b rendered nothing itself";
+  Frame fa, fb;
+  for (std::uint64_t i : {0ULL, 3ULL}) {
+    a.frame(i, *fa.raw, *fa.truth, 7);
+    b.frame(i, *fb.raw, *fb.truth, 7);
+    EXPECT_TRUE(same_raw(*fa.raw, *fb.raw)) << i;
+    EXPECT_TRUE(same_truth_planes(*fa.truth, *fb.truth)) << i;
+  }
+  Simulator unprepared(wall_scene(9), {});
+  Simulator c(moving_scene(), {});
+  EXPECT_THROW(c.prepare_from(unprepared), std::invalid_argument);
+  EXPECT_THROW(c.prepare_from(a), std::invalid_argument);  // another scene
+}
+
 TEST(Simulator, FramesCarryTheHeaderSizesAndQuadsOfThePlan) {
   Simulator sim(wall_scene(), {});
   sim.prepare();

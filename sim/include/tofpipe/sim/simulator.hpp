@@ -48,6 +48,9 @@ class Simulator {
 
   /// Renders whatever is static now (the long pre-render), reporting progress.
   void prepare(const ProgressCallback& progress = {});
+  /// prepare() without rendering: takes the render of `prepared`, a prepared Simulator of the same
+  /// scene and camera (the sim node's second worker). Throws std::invalid_argument otherwise.
+  void prepare_from(const Simulator& prepared);
 
   /// Frame `index` of the loop: fills raw (header.sequence = index, stamps left to the caller
   /// except stamp_capture_ns when capture_stamp_ns ≠ 0) and truth. Allocation-free for static
