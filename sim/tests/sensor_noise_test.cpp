@@ -7,11 +7,13 @@
 //     allocate.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
 #include "../../core/tests/allocation_counter.hpp"
+#include "../src/noise.hpp"
 #include "tofpipe/sim/sensor_model.hpp"
 
 namespace tofpipe::sim {
@@ -89,6 +91,31 @@ Moments moments(const std::vector<double>& x) {
   m2 /= double(x.size() - 1);
   m4 /= double(x.size());
   return {m, m2, m4 / (m2 * m2)};
+}
+
+// The Ziggurat normal (Marsaglia & Tsang 2000) behind read noise and the Poisson normal regime:
+// moments and two-sided tail probabilities P(|z| > k) = erfc(k/√2) for k = 1..4, 4e6 draws,
+// |z-score| < 4 each.
+TEST(SensorNoise, ZigguratNormalHasGaussianMomentsAndTails) {
+  detail::Xoshiro256pp rng(detail::hash_key({7, 0, 1}));
+  const long n = 4'000'000;
+  double sum = 0, sum2 = 0, sum4 = 0;
+  std::array<long, 5> beyond{};
+  for (long i = 0; i < n; ++i) {
+    const double z = detail::standard_normal(rng);
+    sum += z;
+    sum2 += z * z;
+    sum4 += z * z * z * z;
+    for (int k = 1; k <= 4; ++k) beyond[k] += std::fabs(z) > k ? 1 : 0;
+  }
+  const double dn = double(n);
+  EXPECT_LT(std::fabs(sum / dn) / std::sqrt(1 / dn), 4.0);
+  EXPECT_LT(std::fabs(sum2 / dn - 1) / std::sqrt(2 / dn), 4.0);
+  EXPECT_LT(std::fabs(sum4 / dn - 3) / std::sqrt(96 / dn), 4.0);  // Var z⁴ = 105 − 9
+  for (int k = 1; k <= 4; ++k) {
+    const double p = std::erfc(k / std::sqrt(2.0));
+    EXPECT_LT(std::fabs(double(beyond[k]) / dn - p) / std::sqrt(p * (1 - p) / dn), 4.0) << k;
+  }
 }
 
 // Shot noise: exact inversion below 30 e, continuity-corrected normal (σ² = μ − 1/12) above.
