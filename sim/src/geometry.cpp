@@ -1,6 +1,7 @@
 // Ray geometry of the renderer (geometry.hpp).
 #include "geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/geometric.hpp>
@@ -99,9 +100,12 @@ bool SceneGeometry::hit_primitive(const Primitive& p, const glm::dvec3& o, const
     const double disc = b * b - c;
     if (disc < 0.0) return false;
     const double root = std::sqrt(disc);
+    // A ray leaving the sphere's own surface has a root at ~0 (rounding: ~1e-16·r/|b|); the
+    // guard scales with the radius so grazing rays do not hit their own origin.
+    const double guard = std::max(kEpsilon, 1e-8 * p.radius);
     double candidate = -b - root;
-    if (candidate <= kEpsilon) candidate = -b + root;
-    if (candidate <= kEpsilon || candidate >= t_max) return false;
+    if (candidate <= guard) candidate = -b + root;
+    if (candidate <= guard || candidate >= t_max) return false;
     t = candidate;
     return true;
   }
@@ -123,7 +127,9 @@ bool SceneGeometry::intersect(const glm::dvec3& origin, const glm::dvec3& direct
   double best = max_distance;
   std::uint32_t best_index = kNoPrimitive;
   for (std::uint32_t i = 0; i < primitives_.size(); ++i) {
-    if (i == skip) continue;
+    // A planar primitive cannot be hit again from a point on it; a sphere can (from inside), and
+    // its quadratic already discards the root at the origin (t ≤ kEpsilon).
+    if (i == skip && primitives_[i].kind != PrimitiveKind::sphere) continue;
     double t = 0;
     if (hit_primitive(primitives_[i], origin, direction, best, t)) {
       best = t;
@@ -148,7 +154,7 @@ bool SceneGeometry::occluded(const glm::dvec3& from, const glm::dvec3& to, std::
   // Stop a relative hair short of `to` so the surface at the end point does not block itself.
   const double t_max = length * (1.0 - 1e-9) - kEpsilon;
   for (std::uint32_t i = 0; i < primitives_.size(); ++i) {
-    if (i == skip_a || i == skip_b) continue;
+    if ((i == skip_a || i == skip_b) && primitives_[i].kind != PrimitiveKind::sphere) continue;
     double t = 0;
     if (hit_primitive(primitives_[i], from, d, t_max, t)) return true;
   }

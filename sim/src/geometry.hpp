@@ -59,10 +59,11 @@ class SceneGeometry {
  public:
   void build(const Scene& scene, double time_s);
 
-  /// Nearest hit with distance in (kEpsilon, max_distance), ignoring primitive `skip`.
+  /// Nearest hit with distance in (kEpsilon, max_distance), ignoring primitive `skip` (the surface
+  /// the ray starts on) when it is planar.
   bool intersect(const glm::dvec3& origin, const glm::dvec3& direction, double max_distance,
                  std::uint32_t skip, Hit& hit) const noexcept;
-  /// True if anything except `skip_a`/`skip_b` lies strictly between `from` and `to`.
+  /// True if anything except `skip_a`/`skip_b` (when planar) lies strictly between `from` and `to`.
   bool occluded(const glm::dvec3& from, const glm::dvec3& to, std::uint32_t skip_a,
                 std::uint32_t skip_b) const noexcept;
   /// Segment from `from` towards `to` crosses primitive `mirror` (plane/rectangle) at `point`.

@@ -270,12 +270,13 @@ void Renderer::Impl::validate_and_prepare() {
     sigma_t = m.scattering_per_m + m.absorption_per_m;
     has_fog = m.scattering_per_m > 0.0;
   }
-  // One bounce needs a light, some albedo, and something a surface can see besides itself: two
-  // objects, or one box (its faces see each other from inside).
+  // Interreflection needs a light, some albedo, and a surface that sees another one: two diffuse
+  // objects, or one box or sphere (from inside, their surface sees itself).
   const bool can_see_other =
       diffuse_objects >= 2 ||
-      std::any_of(scene.objects.begin(), scene.objects.end(),
-                  [](const ObjectSpec& o) { return o.shape == ShapeKind::box; });
+      std::any_of(scene.objects.begin(), scene.objects.end(), [](const ObjectSpec& o) {
+        return o.shape == ShapeKind::box || o.shape == ShapeKind::sphere;
+      });
   interreflection =
       r.max_bounces >= 1 && max_albedo > 0.0 && can_see_other && !scene.lights.empty();
   if (interreflection && (!(r.indirect_noise_target > 0.0) || r.max_samples == 0))
@@ -614,8 +615,10 @@ void Renderer::Impl::render_pixel(std::uint32_t x, std::uint32_t y, RowOutput& r
       }
     }
 
-    // One-bounce interreflection light → A → B: cosine-weighted direction at B (pdf cos θ_B/π),
-    // so a sample is ρ_B · L_A with L_A = Σ_lights P ρ_A/π cos θ_A,i / d² (next-event estimate).
+    // Interreflection light → A → B (→ … A_n for max_bounces = n): cosine-weighted direction at
+    // B (pdf cos θ_B/π), so a one-bounce sample is ρ_B · L_A with
+    // L_A = Σ_lights P ρ_A/π cos θ_A,i / d² (next-event estimate), and each further bounce
+    // multiplies the throughput by ρ_A.
     // Randomised quasi-Monte Carlo: kReplicates R2 sequences with independent random shifts
     // (Cranley–Patterson), drawn in rounds of one point each; the standard error is the sample
     // standard deviation of the replicate means / √R (Owen 2013, "Monte Carlo theory", ch. 17),
@@ -645,26 +648,47 @@ void Renderer::Impl::render_pixel(std::uint32_t x, std::uint32_t y, RowOutput& r
           const double r = std::sqrt(u1), phi = 2.0 * kPi * u2;
           const glm::dvec3 dir = glm::normalize(r * std::cos(phi) * t1 + r * std::sin(phi) * t2 +
                                                 std::sqrt(std::max(0.0, 1.0 - u1)) * nb);
-          Hit a;
-          if (!geometry.intersect(b, dir, std::numeric_limits<double>::infinity(), hit.primitive,
-                                  a) ||
-              prims[a.primitive].mirror)
-            continue;
-          const MaterialSpec& am = scene.materials[prims[a.primitive].material];
-          const glm::dvec3 na = glm::dot(a.normal, dir) < 0.0 ? a.normal : -a.normal;
-          for (std::size_t li = 0; li < lights.size() && am.albedo > 0.0; ++li) {
-            const LightState& l = lights[li];
-            if (l.power <= 0.0) continue;
-            const glm::dvec3 to_light = l.position - a.point;
-            const double dl = glm::length(to_light);
-            const double cos_i = glm::dot(na, to_light) / dl;
-            if (!(cos_i > 0.0) || glm::dot(-to_light / dl, l.axis) < l.cos_half_angle) continue;
-            if (geometry.occluded(a.point, l.position, a.primitive, kNoPrimitive)) continue;
-            const double length = dl + a.distance + s_total;
-            const double v = bm.albedo * mirror_factor * l.power * am.albedo / kPi * cos_i /
-                             (dl * dl) * attenuation(length);
-            replicate_sum[k] += v;
-            samples.push_back({length, v, std::uint8_t(li)});
+          // Path continuation: NEE at every diffuse vertex A_1 … A_max_bounces; later
+          // directions cosine-sampled from the pixel's stream (pseudo-random: the QMC
+          // stratification is spent on the first bounce, where the variance is).
+          glm::dvec3 from = b, direction = dir;
+          std::uint32_t from_primitive = hit.primitive;
+          double throughput = bm.albedo * mirror_factor;  // ρ_B (× camera-side mirrors)
+          double travelled = s_total;                     // camera … → from [m]
+          for (std::uint32_t bounce = 1; bounce <= scene.render.max_bounces; ++bounce) {
+            Hit a;
+            if (!geometry.intersect(from, direction, std::numeric_limits<double>::infinity(),
+                                    from_primitive, a) ||
+                prims[a.primitive].mirror)
+              break;
+            const MaterialSpec& am = scene.materials[prims[a.primitive].material];
+            if (!(am.albedo > 0.0)) break;
+            travelled += a.distance;
+            const glm::dvec3 na = glm::dot(a.normal, direction) < 0.0 ? a.normal : -a.normal;
+            for (std::size_t li = 0; li < lights.size(); ++li) {
+              const LightState& l = lights[li];
+              if (l.power <= 0.0) continue;
+              const glm::dvec3 to_light = l.position - a.point;
+              const double dl = glm::length(to_light);
+              const double cos_i = glm::dot(na, to_light) / dl;
+              if (!(cos_i > 0.0) || glm::dot(-to_light / dl, l.axis) < l.cos_half_angle) continue;
+              if (geometry.occluded(a.point, l.position, a.primitive, kNoPrimitive)) continue;
+              const double length = dl + travelled;
+              const double v =
+                  throughput * l.power * am.albedo / kPi * cos_i / (dl * dl) * attenuation(length);
+              replicate_sum[k] += v;
+              samples.push_back({length, v, std::uint8_t(li)});
+            }
+            if (bounce == scene.render.max_bounces) break;
+            throughput *= am.albedo;  // cosine sampling at A: ρ_A/π · cos / (cos/π)
+            glm::dvec3 s1, s2;
+            orthonormal_basis(na, s1, s2);
+            const double v1 = unit_double(rng), v2 = unit_double(rng);
+            const double rr = std::sqrt(v1), ph = 2.0 * kPi * v2;
+            direction = glm::normalize(rr * std::cos(ph) * s1 + rr * std::sin(ph) * s2 +
+                                       std::sqrt(std::max(0.0, 1.0 - v1)) * na);
+            from = a.point;
+            from_primitive = a.primitive;
           }
         }
         n += replicates;

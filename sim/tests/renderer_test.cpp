@@ -535,6 +535,49 @@ TEST(RendererInterreflection, CornerMatchesReferenceIntegral) {
   EXPECT_GT(renderer.statistics().indirect_samples, 0u);
 }
 
+TEST(RendererInterreflection, IntegratingSphereGivesTheAnalyticBounces) {
+  // Inside a diffuse sphere of radius R, cos θ_A cos θ_B / r² = 1/(4R²) for any two points, so the
+  // n-th bounce irradiance is uniform: E_1 = ρ/(4πR²) · Φ with Φ = 4πP (isotropic light anywhere
+  // inside), E_{n+1} = ρ E_n (integrating-sphere theory, e.g. Goebel 1967). Pixel weights:
+  // one bounce ρ²P/(πR²), two bounces + ρ³P/(πR²) — at every pixel, whatever the light's offset.
+  const double radius = 2.0, albedo = 0.6, power = 2.5;
+  Scene s = base_scene(16, 12);
+  s.materials[0].albedo = albedo;
+  s.lights[0].colocated = false;
+  s.lights[0].pose.position = {0.5, 0.3, -0.4};
+  s.lights[0].beam_half_angle_deg = 180.0;  // isotropic
+  ObjectSpec ball;
+  ball.name = "integrating_sphere";
+  ball.shape = ShapeKind::sphere;
+  ball.radius = radius;
+  ball.material = 0;
+  s.objects.push_back(ball);
+  s.render.indirect_noise_target = 0.004;
+  s.render.max_samples = 1u << 18;
+  const double one = albedo * albedo * power / (kPi * radius * radius);
+  for (std::uint32_t bounces : {1u, 2u}) {
+    s.render.max_bounces = bounces;
+    Renderer renderer(s, 0);
+    TransientImage im;
+    renderer.render(0.0, im);
+    const double expected = bounces == 1 ? one : one * (1 + albedo);
+    double worst = 0, mean_error = 0, rms = 0;
+    for (std::size_t p = 0; p < im.pixel_count(); ++p) {
+      EXPECT_NEAR(im.first_range_m[p], radius, 1e-5);
+      worst = std::max(worst, std::abs(im.indirect[p] - expected) / expected);
+      mean_error += (im.indirect[p] - expected) / expected / double(im.pixel_count());
+      rms += std::pow((im.indirect[p] - expected) / expected, 2) / double(im.pixel_count());
+    }
+
+    // Unbiased: the mean over 192 pixels within 3 standard errors of 0 (measured 4e-4 for both);
+    // the noise target honoured: RMS ≈ target (measured 0.0039 and 0.0042); no pixel beyond 5×.
+    EXPECT_LT(std::abs(mean_error), 3 * 0.004 / std::sqrt(double(im.pixel_count())))
+        << bounces << " bounce(s)";
+    EXPECT_LT(std::sqrt(rms), 1.5 * 0.004) << bounces << " bounce(s)";
+    EXPECT_LT(worst, 5 * 0.004) << bounces << " bounce(s)";
+  }
+}
+
 TEST(RendererInterreflection, SkippedWhenNothingCanCreateIt) {
   // Albedo 0 on the second wall and max_bounces 0: no samples, no bins.
   Scene s = base_scene(16, 12);
