@@ -21,8 +21,11 @@
 # Exposure (1 ms, ≈ 1e4·w e mean per quad from one light, peak 2e4·w, full well 20000 e), power 8:
 # floor at the bottom image row (≈ 2.1 m, cos θ_i ≈ 0.57) w = 8·0.8/π·0.57/4.4 = 0.27 → 2700 e;
 # table/crate/cabinet at 1.9–3 m w ≈ 0.2–0.55; far wall (≈ 5.7 m) w ≈ 0.06 → 600 e. The other
-# cameras' lights add their mean (≈ the same order each) — the in-phase peak stays below the
-# full well for up to four lights except for surfaces close to several lights at once.
+# cameras' lights add their mean. The beams are 45° cones (the illuminator matches the camera's
+# 74° × 59° view, half-diagonal 43°): with hemispherical beams (90°) a light lights the side
+# wall 0.5 m beside it and another camera saw that spot saturate (0.2–0.5 % of pixel·quads).
+# Exposure measured (Simulator, frames 0–1, 1 bounce ≤ 64 samples): p50 2100–2500 e, p99 5800–11300 e,
+# max 13600 e per quad, nothing saturated.
 name: shared_room_4
 description: 4 cameras with colocated lights in one furnished room, same nominal base frequency, beating clocks.
 cameras:
@@ -91,10 +94,10 @@ cameras:
       zeroth_moment: low_frequency
       zeroth_frequency_hz: 0.9e6
 lights:
-  - {name: laser0, device: tof0, colocated: true, power: 8}
-  - {name: laser1, device: tof1, colocated: true, power: 8}
-  - {name: laser2, device: tof2, colocated: true, power: 8}
-  - {name: laser3, device: tof3, colocated: true, power: 8}
+  - {name: laser0, device: tof0, colocated: true, power: 8, beam_half_angle_deg: 45}
+  - {name: laser1, device: tof1, colocated: true, power: 8, beam_half_angle_deg: 45}
+  - {name: laser2, device: tof2, colocated: true, power: 8, beam_half_angle_deg: 45}
+  - {name: laser3, device: tof3, colocated: true, power: 8, beam_half_angle_deg: 45}
 materials:
   - {name: plaster, kind: lambertian, albedo: 0.7}
   - {name: floor, kind: lambertian, albedo: 0.4}
@@ -112,8 +115,8 @@ objects:
   - {name: crate, shape: box, material: wood, size: [0.6, 0.6, 0.6], pose: {position: [2.5, -0.6, 0.3]}}
   - {name: cabinet, shape: box, material: white, size: [0.6, 0.5, 1.8], pose: {position: [3.5, 1.0, 0.9]}}
 render:
-  max_bounces: 1
-  indirect_noise_target: 0.02
-  max_samples: 1024
+  max_bounces: 1                # interreflection on, but capped: this scene is about interference
+  indirect_noise_target: 0.05   # and 1024 samples cost > 10 min per camera on 2 cores; 64 cost
+  max_samples: 64               # ≈ 36 s CPU per camera (measured 17:05 UTC, 2 cores shared)
   bin_width_m: 0.02
   seed: 2
