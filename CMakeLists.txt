@@ -39,7 +39,7 @@ endif()
 # tools/     the `tofpipe` command line (launch, topic, node, doctor, moments)
 # bench/     Google Benchmark programs
 # tests/     multi-process integration tests
-foreach(dir core msgs sim calibration transport runtime nodes tools bench tests)
+foreach(dir core msgs sim calibration range outputs transport runtime nodes tools bench tests)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

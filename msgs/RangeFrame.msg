@@ -1,11 +1,14 @@
 # Multipath-corrected range and what comes with it, per pixel (seed 000, Secs. 5.1-5.3).
 # All images row-major, prefix-packed: value(x, y) = array[y * width + x]; per-return arrays are
 # planar per return k: returns_range_m[k * width * height + y * width + x].
-version 1
+version 2
 
 const uint8 METHOD_FOUR_BUCKET = 0   # homodyne four-bucket phase (seed 002, Eqs. 1-5)
 const uint8 METHOD_PISARENKO = 1     # Pisarenko estimate, K Dirac returns (seed 000, Sec. 3.3)
 const uint8 METHOD_MESE = 2          # maximum entropy spectral estimate (seed 000, Eq. 2)
+const uint8 METHOD_TWO_FREQUENCY = 3  # two-frequency phase unwrapping (core/baselines.hpp)
+const uint8 METHOD_TWO_DIRAC = 4     # closed-form two-Dirac fit from b_1..b_4 (core/baselines.hpp)
+const uint8 METHOD_ADAPTIVE = 5      # per pixel: single / sparse / diffuse model (core/model_selection.hpp)
 
 Header header
 uint32 width                                        # [px]

@@ -1,0 +1,82 @@
+// Accuracy evaluation of the range methods against the simulator's ground truth (issue 5,
+// acceptance "Accuracy"), in process, without transport: sim → calibration → range.
+//   1. Calibration table: sim/scenes/calibration.yaml's synthetic Dirac (seed 000 Sec. 4.2) seen
+//      by the SAME camera as the scene (its sensor, fixed pattern, size, capture: the scene's
+//      camera copied in, the scene's render seed, so the fixed pattern is the same), recorded
+//      from `calibration_takes` takes (CalibrationTable::record).
+//   2. The scene with its capture overridden (m, base frequency) runs `frames` output frames of
+//      `takes` takes each through calibration::CalibrationPipeline.
+//   3. Every method's RangePipeline on the same MomentFrames; errors |range − truth| against
+//      GroundTruth.range_m of the frame's first take (static scenes: identical truth per take).
+// Pixels: "scene pixels" have a true return (GroundTruth.return_count > 0). A method's errors are
+// taken over the scene pixels it reports valid (status ok / biased / merged_returns with a
+// return); "flagged" is the share of scene pixels it does not. "Multipath pixels": truth
+// indirect / direct > multipath_ratio (default 5 %).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tofpipe/core/batch.hpp"
+
+namespace tofpipe::range {
+
+struct EvaluationOptions {
+  std::string scene_path;
+  std::vector<core::Method> methods;    ///< empty: all six
+  std::uint32_t m = 0;                  ///< 0: the scene's capture order
+  double base_frequency_hz = 0;         ///< 0: the scene's
+  std::uint32_t frames = 1;             ///< output (averaged) frames evaluated
+  std::uint32_t takes = 0;              ///< takes per output frame; 0: the scene's capture takes
+  std::uint32_t width = 0, height = 0;  ///< 0: the scene camera's (smaller: quick tests)
+  std::uint32_t calibration_takes = 20;
+  bool shot_noise = true;
+  float smoothing_sigma_px = 0.6f;  ///< calibration's Gaussian σ [px]
+  double multipath_ratio = 0.05;    ///< truth indirect / direct above this: multipath pixel
+  std::uint32_t threads = 0;        ///< range threads (0: all cores)
+  /// Noise σ per complex moment for adaptive / two_frequency [moment units]; 0: measured from
+  /// the calibrated frames (the spread of b_1 over the takes, see docs/range.md).
+  double noise_sigma = 0;
+  std::function<void(std::string_view)> progress;  ///< one line per stage (may be empty)
+};
+
+struct ErrorStatistics {
+  std::uint64_t pixels = 0;  ///< pixels with a valid estimate
+  double mae_m = 0, median_m = 0, rmse_m = 0;
+  double within_1cm = 0, within_2cm = 0, within_5cm = 0;  ///< shares [0, 1]
+  double outlier_rate = 0;                                ///< share with error > 10 cm
+  double flagged = 0;  ///< share of the set's pixels not reported valid
+};
+
+struct MethodEvaluation {
+  core::Method method = core::Method::adaptive;
+  ErrorStatistics all;        ///< every scene pixel
+  ErrorStatistics multipath;  ///< multipath pixels only
+  double process_ms = 0;      ///< mean RangePipeline::process time per frame (this machine)
+};
+
+struct EvaluationResult {
+  std::string scene;
+  std::uint32_t width = 0, height = 0, m = 0, frames = 0, takes = 0;
+  double base_frequency_hz = 0;
+  double noise_sigma = 0;               ///< what adaptive / two_frequency used
+  std::uint64_t scene_pixels = 0;       ///< per frame
+  std::uint64_t multipath_pixels = 0;   ///< per frame
+  double calibration_residual_rad = 0;  ///< RMS phase of b_1 after calibration, first frame's
+                                        ///< single-return pixels (0 if none)
+  std::vector<MethodEvaluation> methods;
+};
+
+/// Runs the evaluation. Throws (std::invalid_argument / std::runtime_error) on a bad scene,
+/// bad options or a calibration table that does not validate.
+EvaluationResult evaluate(const EvaluationOptions& options);
+
+/// The result as an aligned text table (one row per method and pixel set).
+std::string format_table(const EvaluationResult& result);
+/// The result as JSON (one object; methods as an array).
+std::string format_json(const EvaluationResult& result);
+
+}  // namespace tofpipe::range

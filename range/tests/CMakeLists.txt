@@ -1,0 +1,2 @@
+# Range tests: one line each.
+tofpipe_test(range_pipeline_test range_pipeline_test.cpp LIBS tofpipe::range)
