@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -17,7 +18,10 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include "tofpipe/msgs/ground_truth.hpp"
+#include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/simulator.hpp"
 
 namespace tofpipe::sim {
 namespace {
@@ -467,6 +471,45 @@ TEST(SceneLoader, SceneSpecificChoices) {
   EXPECT_TRUE(fs::is_regular_file(cube.transient_cube->path));
   EXPECT_LT(fs::file_size(cube.transient_cube->path), 1500000u);
   EXPECT_EQ(cube.transient_cube->format, CubeFormat::npy);
+}
+
+// End to end through the Simulator: the static reference scenes that render in about a second
+// expose as their comments say — no pixel·quad saturates, the median is 1000–10000 e (neither
+// clipped nor drowned in noise: shot-noise SNR 30–100 per quad) — and the mirror wall's centre
+// pixel carries the three returns of the hand computation (ranges = path / 2).
+TEST(SceneLoader, FastReferenceScenesExposeWellThroughTheSimulator) {
+  auto raw = std::make_unique<msgs::RawFrame>();
+  auto truth = std::make_unique<msgs::GroundTruth>();
+  for (const char* name : {"mirror_wall.yaml", "fig11a_sparse.yaml", "fig11b_emg.yaml",
+                           "calibration.yaml", "transient_cube_example.yaml"}) {
+    SCOPED_TRACE(name);
+    const Scene scene = load_scene((kScenes / name).string());
+    Simulator simulator(scene, SimulatorOptions{});
+    simulator.prepare();
+    simulator.frame(0, *raw, *truth);
+    const SensorSpec& sensor = simulator.camera_spec().sensor;
+    const std::size_t pixels = std::size_t(raw->width) * raw->height;
+    std::vector<double> electrons;
+    for (std::size_t i = 0; i < pixels * raw->quad_count; ++i)
+      electrons.push_back((raw->quad_images[i] - sensor.black_level_dn) *
+                          sensor.conversion_gain_e_per_dn);
+    std::nth_element(electrons.begin(), electrons.begin() + electrons.size() / 2, electrons.end());
+    const double median = electrons[electrons.size() / 2];
+    EXPECT_EQ(simulator.last_exposure().saturated_pixels, 0u);
+    EXPECT_GT(median, 1000.0);
+    EXPECT_LT(median, 10000.0);
+    if (std::string(name) == "mirror_wall.yaml") {
+      const std::size_t centre = std::size_t(raw->height / 2) * raw->width + raw->width / 2;
+      ASSERT_EQ(truth->return_count[centre], 3u);
+      const double expected[3] = {5.0 / 2, 6.1069 / 2, 6.8829 / 2};  // mirror_wall.yaml header
+      for (std::size_t r = 0; r < 3; ++r)
+        EXPECT_NEAR(truth->returns_range_m[r * pixels + centre], expected[r], 0.02) << r;
+      std::size_t three = 0;
+      for (std::size_t p = 0; p < pixels; ++p) three += truth->return_count[p] == 3;
+      // The three-return band y ∈ [−1.35, 0.69] m covers about half of the visible wall.
+      EXPECT_GT(three, pixels / 4);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
