@@ -543,6 +543,11 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
 
   const std::size_t nq = quad_drives.size();
   const double k = m.spec.electrons_per_unit_per_s;
+  // The transient is the scene at the start of the set's first exposure (the simulator renders
+  // each frame at its start): moving returns are carried over start_s − first_start_s. So the
+  // time base of start_s is free (absolute or frame-relative); TransientImage::time_s is not used.
+  double first_start_s = quad_drives[0].start_s;
+  for (const QuadDrive& q : quad_drives) first_start_s = std::min(first_start_s, q.start_s);
   m.quads.assign(nq, {});
   m.components.clear();
   std::vector<FieldKey> keys;
@@ -627,7 +632,7 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
               const double beat = c.beat_hz + doppler;  // Δ_r: received frequency f_L'(1 − L'/c)
               const std::complex<double> g =
                   detail::beat_scheme_factor(table, c.sensor_harmonic, beat, exposure) *
-                  std::polar(1.0, kTwoPi * doppler * (q.start_s - image.time_s));
+                  std::polar(1.0, kTwoPi * doppler * (q.start_s - first_start_s));
               h += characteristic(ret, nu) * g;
             }
           }

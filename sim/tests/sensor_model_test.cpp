@@ -358,6 +358,36 @@ TEST(SensorModelDoppler, HeterodyneHomodyneRatioIsExactFiniteExposureForm) {
   EXPECT_LT(std::abs(demodulate(model, 4, 0)), 1e-12 * std::abs(demodulate(model, 0, 0)));
 }
 
+// A moving return is carried from the start of the set's first exposure (when the transient is
+// taken) to each quad's start: a homodyne b at Δt later reads the path L + (dL/dt)·Δt, up to
+// the finite-exposure factor e^{−iπx} sinc(x) with x = −f (dL/dt) T / c (the same for both sets).
+// The time base of start_s is free: shifting every start by 100 s changes nothing.
+TEST(SensorModelDoppler, MovingReturnIsCarriedToEachExposure) {
+  Scene scene = ideal_scene(1, 1);
+  const double T = 1e-3, f = 20e6, rate = -400.0, dt = 0.0125;
+  TransientImage image = image_of(1, 1, {{dirac(7.0, 1.0, 0, rate)}});
+  auto expected_dn = [&](double offset) {
+    std::vector<QuadDrive> quads;
+    four_buckets(quads, quad(f, f, 0, T, offset));
+    four_buckets(quads, quad(f, f, 0, T, offset + dt));
+    SensorModel model(scene, 0);
+    model.precompute(image, quads);
+    return std::pair{demodulate(model, 0, 0), demodulate(model, 4, 0)};
+  };
+  const auto [first, later] = expected_dn(0.0);
+  const double kappa = 2 * kPi * f / kC;
+  EXPECT_NEAR(std::arg(later / first), std::remainder(kappa * rate * dt, 2 * kPi), 1e-9);
+  EXPECT_NEAR(std::abs(later / first), 1.0, 1e-12);
+  const double x = -f * rate * T / kC;  // Doppler cycles per exposure
+  const cd g = std::polar(std::sin(kPi * x) / (kPi * x), -kPi * x);
+  const cd expected = 1e-3 * scene.cameras[0].sensor.electrons_per_unit_per_s / 4 *
+                      std::polar(1.0, kappa * double(7.0f)) * g;
+  EXPECT_LT(relative_error(first, expected), 1e-9);
+  const auto [first_shifted, later_shifted] = expected_dn(100.0);
+  EXPECT_LT(relative_error(first_shifted, first), 1e-9);
+  EXPECT_LT(relative_error(later_shifted, later), 1e-9);
+}
+
 // ---- multi-device interference (seed 002 Eqs. 9–10, Fig. 6) ----------------------------------
 
 struct BeatResult {

@@ -83,8 +83,11 @@ class SensorModel {
   /// The expensive, time-independent part: expected electrons of every quad from `transient`
   /// (and the phasors that drift, glitches and beats rotate later). Allocates. Throws
   /// std::invalid_argument (field and value) for a transient of the wrong size, bad light
-  /// indices or out-of-range drives. Moving returns are evaluated for exactly these quads'
-  /// start times (re-precompute moving scenes per frame); static ones for any later start.
+  /// indices or out-of-range drives. The transient is taken as the scene at the start of
+  /// the earliest of these quads (render each frame at its start): moving returns are carried
+  /// over start_s − min start_s, so start_s may be absolute or frame-relative. Moving returns
+  /// are exact for these quads' relative timing (re-precompute moving scenes per frame); static
+  /// ones for any later start (expose rotates free-running beats by the start_s shift).
   void precompute(const TransientImage& transient, std::span<const QuadDrive> quads);
 
   /// One take: drift, glitch, beat phases at the quads' start times, shot and read noise, ADC.
