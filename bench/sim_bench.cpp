@@ -165,14 +165,17 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->MinTime(0.5);
       benchmark::RegisterBenchmark(("BM_SimPrecompute/" + c.label()).c_str(), sim_precompute, c)
+          ->UseRealTime()
           ->Unit(benchmark::kMillisecond)
           ->MinTime(0.5);
       if (scene.is_static()) {
         benchmark::RegisterBenchmark(("BM_SimFrame/" + c.label()).c_str(), sim_frame, c)
+            ->UseRealTime()
             ->Unit(benchmark::kMillisecond)
             ->MinTime(1.0);
       } else {
         benchmark::RegisterBenchmark(("BM_SimMovingFrame/" + c.label()).c_str(), sim_frame, c)
+            ->UseRealTime()
             ->Unit(benchmark::kMillisecond)
             ->MinTime(0.5);
       }

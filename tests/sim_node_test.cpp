@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -29,6 +30,7 @@
 #include "tofpipe/msgs/ground_truth.hpp"
 #include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/runtime/exit_code.hpp"
+#include "tofpipe/sim/capture_plan.hpp"
 #include "tofpipe/sim/exr_image.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
 #include "tofpipe/sim/simulator.hpp"
@@ -118,7 +120,10 @@ transport::RoudiProcess* SimNode::roudi_ = nullptr;
 
 /// The forked subscriber: takes `want` raw frames and ground truths (or gives up after 20 s) and
 /// writes one line per sample to `report`, then "done". Never returns.
-[[noreturn]] void subscriber_child(const std::string& camera, const std::string& report, int want) {
+[[noreturn]] void subscriber_child(const std::string& camera, const std::string& report, int want,
+                                   const msgs::CapturePlan* good_plan = nullptr,
+                                   const msgs::CapturePlan* bad_plan = nullptr,
+                                   const std::string& plan_topic = {}) {
   std::FILE* out = std::fopen(report.c_str(), "w");
   if (out == nullptr) ::_exit(10);
   transport::InitOptions init;
@@ -137,9 +142,20 @@ transport::RoudiProcess* SimNode::roudi_ = nullptr;
     std::fclose(out);
     ::_exit(12);
   }
+  std::optional<transport::Publisher<msgs::CapturePlan>> plan_pub;
+  if (good_plan != nullptr) {
+    auto pub = transport::Publisher<msgs::CapturePlan>::create(plan_topic, {.history_capacity = 1});
+    if (!pub) ::_exit(13);
+    plan_pub.emplace(std::move(pub).value());
+    auto loan = plan_pub->loan();
+    if (!loan) ::_exit(14);
+    *loan.value() = *good_plan;
+    plan_pub->publish(std::move(loan.value()));
+  }
   std::fprintf(out, "ready\n");
   std::fflush(out);
   int raws = 0, truths = 0;
+  bool bad_sent = false;
   const auto deadline = std::chrono::steady_clock::now() + 20s;
   while ((raws < want || truths < want) && std::chrono::steady_clock::now() < deadline) {
     raw_sub.value().wait_for_data(20ms);
@@ -156,6 +172,8 @@ transport::RoudiProcess* SimNode::roudi_ = nullptr;
         hi = std::max<std::uint32_t>(hi, r.quad_images[i]);
         sum += r.quad_images[i];
       }
+      std::fprintf(out, "plan %llu %u %.1f\n", static_cast<unsigned long long>(r.header.sequence),
+                   r.header.capture_plan_id, r.quads[4].light_frequency_hz);
       std::fprintf(out, "raw %llu %u %u %u %u %u %u %.3f %llu %llu %s\n",
                    static_cast<unsigned long long>(r.header.sequence), r.width, r.height,
                    r.quad_count, r.saturation_level, lo, hi, n > 0 ? sum / n : 0.0,
@@ -163,6 +181,14 @@ transport::RoudiProcess* SimNode::roudi_ = nullptr;
                    static_cast<unsigned long long>(r.header.stamp_capture_ns),
                    std::string(msgs::get_string(r.header.frame_id)).c_str());
       ++raws;
+      if (plan_pub && bad_plan != nullptr && raws == want / 2 && !bad_sent) {
+        auto loan = plan_pub->loan();
+        if (loan) {
+          *loan.value() = *bad_plan;
+          plan_pub->publish(std::move(loan.value()));
+          bad_sent = true;
+        }
+      }
     }
     while (truths < want) {
       auto s = truth_sub.value().take();
@@ -279,6 +305,68 @@ TEST_F(SimNode, PublishesPlausibleDeterministicFramesAndGroundTruth) {
   }
   EXPECT_EQ(raws, want) << run.output;
   EXPECT_EQ(truths, want) << run.output;
+}
+
+TEST_F(SimNode, FollowsACapturePlanFromTheTopicAndIgnoresABadOne) {
+  // A plan with harmonic 1 at 30 MHz (plan id 5), published (history 1) before the node starts,
+  // then a plan breaking the 80 MHz light limit (plan id 6) halfway.
+  const sim::Scene scene = sim::load_scene(scene_path_);
+  auto good = std::make_unique<msgs::CapturePlan>();
+  sim::make_default_plan(scene, *good, 5);
+  for (std::uint32_t q = 4; q < 8; ++q) {
+    sim::plan_quad(*good, 0, 0, q).light_frequency_hz = 30e6;
+    sim::plan_quad(*good, 0, 0, q).sensor_frequency_hz = 30e6;
+  }
+  auto bad = std::make_unique<msgs::CapturePlan>(*good);
+  bad->plan_id = 6;
+  sim::plan_quad(*bad, 0, 0, 4).light_frequency_hz = 200e6;
+  const std::string plan_topic = "/it" + std::to_string(::getpid()) + "/plan";
+  const std::string report = (dir_ / "sub.txt").string();
+  const int want = 16;
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) subscriber_child(camera_, report, want, good.get(), bad.get(), plan_topic);
+  for (int i = 0; i < 500 && !file_contains(report, "ready"); ++i)
+    std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(file_contains(report, "ready")) << "subscriber did not start";
+  const auto run = launcher::run_and_capture(
+      {node_binary(), "--name", "sim_plan_test", "-p", "scene:=" + scene_path_, "-p", "rate:=20",
+       "-p", "frames:=40", "-p", "plan_topic:=" + plan_topic},
+      {}, 60s);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_EQ(run.exit_code, runtime::kExitOk) << run.output;
+  const auto applied = numbers_between(
+      run.output, "capture plan 5 (revision 0) from " + plan_topic + ": applied from frame ", "\n");
+  ASSERT_EQ(applied.size(), 1U) << run.output;
+  EXPECT_NE(
+      run.output.find("capture plan 6 rejected: quads[device 0 ('" + camera_ +
+                      "'), frame 0, quad 4]: light_frequency_hz 2e+08 Hz above the light limit"),
+      std::string::npos)
+      << run.output;
+  std::ifstream in(report);
+  std::string kind;
+  int plans = 0, on_new_plan = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream fields(line);
+    fields >> kind;
+    if (kind != "plan") continue;
+    unsigned long long seq = 0;
+    unsigned plan_id = 0;
+    double f1 = 0;
+    fields >> seq >> plan_id >> f1;
+    ++plans;
+    if (seq >= applied[0]) {
+      EXPECT_EQ(plan_id, 5U) << "frame " << seq;
+      EXPECT_EQ(f1, 30e6) << "frame " << seq;
+      ++on_new_plan;
+    } else {
+      EXPECT_EQ(plan_id, 1U) << "frame " << seq;
+      EXPECT_EQ(f1, 20e6) << "frame " << seq;
+    }
+  }
+  EXPECT_EQ(plans, want);
+  EXPECT_GE(on_new_plan, want - 3) << "the plan applies within the frames already in flight";
 }
 
 TEST_F(SimNode, AMissingOrBrokenSceneExitsTwoNamingTheFile) {
