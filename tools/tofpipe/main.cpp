@@ -1,6 +1,7 @@
 // `tofpipe`: the command line of the pipeline. Subcommands: launch, topic list|hz|echo,
 // node list, doctor, moments, sim render|scenes. Exit codes are the same for all
-// (tofpipe/runtime/exit_code.hpp): 0 ok, 1 runtime failure, 2 usage/config error, 3 dependency unavailable, 4 a node failed.
+// (tofpipe/runtime/exit_code.hpp): 0 ok, 1 runtime failure, 2 usage/config error, 3 dependency
+// unavailable, 4 a node failed.
 #include <cstdio>
 #include <exception>
 
