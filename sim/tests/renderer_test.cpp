@@ -727,11 +727,12 @@ TEST(RendererSubsurface, EmgCharacteristicIsAnalyticAndMatchesTheDensity) {
 // ---- motion ---------------------------------------------------------------------------------
 
 TEST(RendererMotion, PathRateEqualsFiniteDifferenceOfPathLengths) {
-  // A translating sphere, a rotating tilted plate (fan-like, about a pivot) and a moving camera
-  // with its colocated light, plus a static separate light: dL/dt of every return equals the
+  // A translating sphere, a rotating tilted plate (fan-like, about a pivot) and a moving, turning
+  // camera with its colocated light, plus a static separate light: dL/dt of every return equals the
   // central difference (L(t+δ) − L(t−δ))/2δ, radial velocity = −d(first_range)/dt.
   Scene s = base_scene(33, 25);
   s.cameras[0].motion.velocity_mps = {0.05, 0.0, 0.4};
+  s.cameras[0].motion.angular_velocity_radps = {0.0, 0.15, 0.05};  // panning and rolling
   LightSpec side;
   side.name = "side";
   side.device = 0;
@@ -758,7 +759,7 @@ TEST(RendererMotion, PathRateEqualsFiniteDifferenceOfPathLengths) {
   renderer.render(t, now);
   renderer.render(t - dt, before);
   renderer.render(t + dt, after);
-  int checked = 0;
+  int checked = 0, checked_range = 0;
   for (std::size_t p = 0; p < now.pixel_count(); p += 7) {
     const auto r0 = returns_of(now, p), rm = returns_of(before, p), rp = returns_of(after, p);
     if (r0.size() != rm.size() || r0.size() != rp.size() || r0.empty()) continue;
@@ -774,10 +775,16 @@ TEST(RendererMotion, PathRateEqualsFiniteDifferenceOfPathLengths) {
       EXPECT_NEAR(r0[k].path_rate_mps, fd, 2e-3 + 1e-3 * std::abs(fd)) << "pixel " << p;
       ++checked;
     }
+    const double range_curvature = double(after.first_range_m[p]) -
+                                   2.0 * double(now.first_range_m[p]) +
+                                   double(before.first_range_m[p]);
+    if (std::abs(range_curvature) > 1e-5) continue;  // a silhouette: not locally linear
     const double range_fd =
         (double(after.first_range_m[p]) - double(before.first_range_m[p])) / (2 * dt);
     EXPECT_NEAR(now.radial_velocity_mps[p], -range_fd, 2e-3 + 1e-3 * std::abs(range_fd));
+    ++checked_range;
   }
+  EXPECT_GT(checked_range, 50);
   EXPECT_GT(checked, 100);
 }
 
