@@ -25,6 +25,13 @@ if(TARGET tofpipe::sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_command.cpp)
   list(APPEND TOFPIPE_CLI_LIBS tofpipe::sim)
   set(TOFPIPE_CLI_HAS_SIM 1)
 endif()
+# `tofpipe calibrate` (calibrate_command.cpp, on tofpipe::calibration and tofpipe::sim).
+if(TOFPIPE_CLI_HAS_SIM AND TARGET tofpipe::calibration AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_command.cpp)
+  list(APPEND TOFPIPE_CLI_SOURCES calibrate_command.cpp)
+  list(APPEND TOFPIPE_CLI_LIBS tofpipe::calibration)
+  set(TOFPIPE_CLI_HAS_CALIBRATE 1)
+endif()
 tofpipe_executable(tofpipe SOURCES ${TOFPIPE_CLI_SOURCES} LIBS ${TOFPIPE_CLI_LIBS})
 if(TOFPIPE_CLI_HAS_SIM)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_SIM=1
@@ -32,6 +39,9 @@ if(TOFPIPE_CLI_HAS_SIM)
 endif()
 if(TOFPIPE_CLI_HAS_MOMENTS)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_MOMENTS=1)
+endif()
+if(TOFPIPE_CLI_HAS_CALIBRATE)
+  target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_CALIBRATE=1)
 endif()
 set_target_properties(tofpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 # `tofpipe moments` test (engineer C): the command body through a CLI::App, no main needed.

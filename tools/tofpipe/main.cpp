@@ -16,6 +16,9 @@
 #ifdef TOFPIPE_CLI_HAS_SIM
 #include "sim_command.hpp"
 #endif
+#ifdef TOFPIPE_CLI_HAS_CALIBRATE
+#include "calibrate_command.hpp"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -34,6 +37,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef TOFPIPE_CLI_HAS_SIM
   tofpipe::cli::add_sim_command(app);
+#endif
+#ifdef TOFPIPE_CLI_HAS_CALIBRATE
+  tofpipe::cli::add_calibrate_command(app);
 #endif
   try {
     app.parse(argc, argv);
