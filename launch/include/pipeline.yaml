@@ -1,0 +1,28 @@
+# The processing chain after a camera source (the sim node, later the capture node), issue 5:
+#   /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points → file_writer, monitor
+# (range, file_writer and monitor join as their nodes land.) Included by launch/sim.yaml and
+# launch/sim_corner.yaml; arguments it does not get from its include take the includer's value of
+# the same name, then the defaults below (docs/pipeline.md).
+args:
+  camera: {default: tof0, description: "camera name (the scene's): topics /tofpipe/<camera>/..."}
+  scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (range intrinsics)"}
+  table: {default: "", description: "calibration table EXR (tofpipe calibrate --out)"}
+  uncalibrated: {default: false, description: "no per-pixel calibration (needs table:=)"}
+  takes: {default: 1, description: "raw frames averaged per moment frame (outliers rejected)"}
+  smoothing_sigma_px: {default: 0.6, description: "Gaussian smoothing of the moments [px]; 0 = off"}
+  b0: {default: measured, description: "b0 measured (plan's b0 quads) or estimated (Sec. 4.3)"}
+  method: {default: adaptive, description: "range method: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
+  out_dir: {default: $(dirname)/../../build-run/output, description: "where the file writer writes"}
+  every_n: {default: 30, description: "file writer: write every n-th range frame"}
+  interval_s: {default: 1, description: "monitor: statistics interval [s]"}
+nodes:
+  - name: calibration
+    type: calibration
+    params:
+      camera: $(arg camera)
+      table: $(arg table)
+      uncalibrated: $(arg uncalibrated)
+      takes: $(arg takes)
+      smoothing_sigma_px: $(arg smoothing_sigma_px)
+      b0: $(arg b0)
+    restart: on-failure

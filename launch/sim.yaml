@@ -1,0 +1,41 @@
+# Issue 5's pipeline on the simulator, one process per stage (docs/pipeline.md):
+#   sim → /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points
+#       → file_writer (EXR/PNG/point clouds under out_dir), monitor (fps, latency, drops, MAE)
+# Record the calibration table of the scene's camera once (same scene, same seed), then launch:
+#   build-run/bin/tofpipe calibrate --scene sim/scenes/mirror_wall.yaml \
+#       --out build-run/calibration/mirror_wall.exr
+#   tofpipe launch launch/sim.yaml --duration 20 --stats 1
+#   tofpipe launch launch/sim.yaml method:=mese takes:=4        (another method, averaging)
+#   tofpipe launch launch/sim.yaml table:= uncalibrated:=true   (no per-pixel calibration)
+# The sim draws its fixed pattern from its seed: record the table with --seed equal to seed:=.
+args:
+  scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (sim/scenes/*.yaml)"}
+  camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}
+  table: {default: $(dirname)/../build-run/calibration/mirror_wall.exr, description: "calibration table (tofpipe calibrate --scene SCENE --out TABLE)"}
+  uncalibrated: {default: false, description: "no per-pixel calibration (needs table:=)"}
+  seed: {default: -1, description: "sim seed; -1 = the scene's render.seed (calibrate with the same)"}
+  rate: {default: 0, description: "frame rate [Hz]; 0 = the scene's capture frame rate"}
+  realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
+  threads: {default: 2, description: "sim: frames filled in parallel"}
+  plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic the sim follows"}
+  takes: {default: 1, description: "calibration: raw frames averaged per moment frame"}
+  smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
+  b0: {default: measured, description: "calibration: b0 measured or estimated"}
+  method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
+  out_dir: {default: $(dirname)/../build-run/output/mirror_wall, description: "file writer output folder"}
+  every_n: {default: 30, description: "file writer: every n-th range frame"}
+  interval_s: {default: 1, description: "monitor: statistics interval [s]"}
+include:
+  - file: include/pipeline.yaml
+nodes:
+  - name: sim
+    type: sim
+    params:
+      scene: $(arg scene)
+      camera: $(arg camera)
+      seed: $(arg seed)
+      rate: $(arg rate)
+      realtime: $(arg realtime)
+      threads: $(arg threads)
+      plan_topic: $(arg plan_topic)
+    restart: on-failure

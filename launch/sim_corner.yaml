@@ -1,0 +1,41 @@
+# Issue 5's pipeline on the diffuse corner (sim/scenes/corner_range.yaml, seed 000 Fig. 12: camera
+# and light side by side, diffuse multipath near the edge); otherwise launch/sim.yaml:
+#   sim → /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points
+#       → file_writer (EXR/PNG/point clouds under out_dir), monitor (fps, latency, drops, MAE)
+# Record the calibration table of the scene's camera once (same scene, same seed), then launch:
+#   build-run/bin/tofpipe calibrate --scene sim/scenes/corner_range.yaml \
+#       --out build-run/calibration/corner_range.exr
+#   tofpipe launch launch/sim_corner.yaml --duration 20 --stats 1
+#   tofpipe launch launch/sim_corner.yaml method:=naive         (the single-frequency baseline)
+# The sim draws its fixed pattern from its seed: record the table with --seed equal to seed:=.
+args:
+  scene: {default: sim/scenes/corner_range.yaml, description: "scene file (sim/scenes/*.yaml)"}
+  camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}
+  table: {default: $(dirname)/../build-run/calibration/corner_range.exr, description: "calibration table (tofpipe calibrate --scene SCENE --out TABLE)"}
+  uncalibrated: {default: false, description: "no per-pixel calibration (needs table:=)"}
+  seed: {default: -1, description: "sim seed; -1 = the scene's render.seed (calibrate with the same)"}
+  rate: {default: 0, description: "frame rate [Hz]; 0 = the scene's capture frame rate"}
+  realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
+  threads: {default: 2, description: "sim: frames filled in parallel"}
+  plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic the sim follows"}
+  takes: {default: 1, description: "calibration: raw frames averaged per moment frame"}
+  smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
+  b0: {default: measured, description: "calibration: b0 measured or estimated"}
+  method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
+  out_dir: {default: $(dirname)/../build-run/output/corner_range, description: "file writer output folder"}
+  every_n: {default: 30, description: "file writer: every n-th range frame"}
+  interval_s: {default: 1, description: "monitor: statistics interval [s]"}
+include:
+  - file: include/pipeline.yaml
+nodes:
+  - name: sim
+    type: sim
+    params:
+      scene: $(arg scene)
+      camera: $(arg camera)
+      seed: $(arg seed)
+      rate: $(arg rate)
+      realtime: $(arg realtime)
+      threads: $(arg threads)
+      plan_topic: $(arg plan_topic)
+    restart: on-failure
