@@ -90,7 +90,9 @@ std::string node_binary() {
 class SimNode : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    auto roudi = transport::RoudiProcess::ensure_running();
+    transport::RoudiOptions options;
+    options.ready_timeout = 20s;  // RouDi reserves ~0.9 GB first: 5 s is too short under load 10+
+    auto roudi = transport::RoudiProcess::ensure_running(options);
     ASSERT_TRUE(roudi.has_value()) << roudi.error().message();
     roudi_ = new transport::RoudiProcess(std::move(roudi).value());
   }
