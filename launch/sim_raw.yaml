@@ -14,6 +14,14 @@ args:
   frames: {default: 0, description: "stop after this many frames (0: until stopped)"}
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic to follow"}
   threads: {default: 2, description: "frames filled in parallel (one Simulator each)"}
+  # The capture plan of the launch file (replaces the scene camera's capture: block; 0 / -1 / ""
+  # keep the scene's value). A CapturePlan on plan_topic overrides it while running.
+  base_frequency_hz: {default: 0, description: "base frequency f [Hz] (0 = the scene's)"}
+  order: {default: -1, description: "harmonics 1..m (-1 = the scene's)"}
+  exposure_s: {default: 0, description: "exposure per quad [s] (0 = the scene's)"}
+  zeroth_moment: {default: "", description: "low_frequency | unmodulated | estimated (empty = the scene's)"}
+  phase_scheme: {default: "", description: "single | harmonic_cancellation | arccos (empty = the scene's)"}
+  phase_steps: {default: 0, description: "sub-exposures of the phase scheme (0 = the scene's)"}
 nodes:
   - name: sim
     type: sim
@@ -27,4 +35,10 @@ nodes:
       frames: $(arg frames)
       plan_topic: $(arg plan_topic)
       threads: $(arg threads)
+      base_frequency_hz: $(arg base_frequency_hz)
+      order: $(arg order)
+      exposure_s: $(arg exposure_s)
+      zeroth_moment: $(arg zeroth_moment)
+      phase_scheme: $(arg phase_scheme)
+      phase_steps: $(arg phase_steps)
     restart: never

@@ -393,6 +393,16 @@ TEST_F(SimNode, AMissingOrBrokenSceneExitsTwoNamingTheFile) {
       {node_binary(), "-p", "scene:=" + scene_path_, "-p", "camera:=nosuch"}, {}, 20s);
   EXPECT_EQ(run.exit_code, runtime::kExitUsageError) << run.output;
   EXPECT_NE(run.output.find("no camera 'nosuch'"), std::string::npos) << run.output;
+
+  // The launch file's plan parameters go through the same validation: 5 MHz is below the
+  // camera's 12 MHz light limit.
+  run = launcher::run_and_capture({node_binary(), "-p", "scene:=" + scene_path_, "-p",
+                                   "base_frequency_hz:=5e6", "-p", "order:=1"},
+                                  {}, 20s);
+  EXPECT_EQ(run.exit_code, runtime::kExitUsageError) << run.output;
+  EXPECT_NE(run.output.find("cameras[0].capture.base_frequency_hz"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("5000000"), std::string::npos) << run.output;
 }
 
 TEST_F(SimNode, RenderCommandWritesFramesThatReadBackIntoTheSimulatorsFrames) {

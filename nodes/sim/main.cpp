@@ -99,6 +99,22 @@ int run(Node& node) {
                                                      "CapturePlan topic to follow (empty: none)");
   const auto threads = node.declare<std::int64_t>(
       "threads", 2, "", 1, 8, "frames filled in parallel, one Simulator each (2 on 2 cores)");
+  // The capture plan from the launch file: these replace the camera's `capture:` block of the
+  // scene (0 / -1 / "" keep the scene's value); a CapturePlan topic still overrides them later.
+  const double base_frequency_hz = node.declare<double>("base_frequency_hz", 0.0, "Hz", 0.0, 1e9,
+                                                        "plan: base frequency f (0 = the scene's)");
+  const auto order =
+      node.declare<std::int64_t>("order", -1, "", -1, 8, "plan: harmonics 1..m (-1 = the scene's)");
+  const double exposure_s = node.declare<double>("exposure_s", 0.0, "s", 0.0, 1.0,
+                                                 "plan: exposure per quad (0 = the scene's)");
+  const std::string zeroth_moment =
+      node.declare_string("zeroth_moment", "", "plan: how b_0 is captured (empty = the scene's)",
+                          {"", "low_frequency", "unmodulated", "estimated"});
+  const std::string phase_scheme = node.declare_string(
+      "phase_scheme", "", "plan: in-exposure phase scheme (empty = the scene's)",
+      {"", "single", "harmonic_cancellation", "arccos"});
+  const auto phase_steps = node.declare<std::int64_t>(
+      "phase_steps", 0, "", 0, 64, "plan: sub-exposures of the phase scheme (0 = the scene's)");
 
   // ---- setup: scene and simulator (before any topic: a bad scene exits 2 without RouDi) ----
   const std::string scene_path = resolve_scene_path(scene_param);
@@ -109,6 +125,23 @@ int run(Node& node) {
     throw ConfigError(std::string("sim: parameter scene: ") + e.what());
   }
   if (seed >= 0) scene.render.seed = static_cast<std::uint64_t>(seed);
+  {
+    tofpipe::sim::CaptureSpec& capture = scene.cameras[find_camera(scene, camera_param)].capture;
+    if (base_frequency_hz > 0.0) capture.base_frequency_hz = base_frequency_hz;
+    if (order >= 0) capture.order = static_cast<std::uint32_t>(order);
+    if (exposure_s > 0.0) capture.exposure_s = exposure_s;
+    if (zeroth_moment == "low_frequency")
+      capture.zeroth_moment = tofpipe::sim::ZerothMoment::low_frequency;
+    if (zeroth_moment == "unmodulated")
+      capture.zeroth_moment = tofpipe::sim::ZerothMoment::unmodulated;
+    if (zeroth_moment == "estimated") capture.zeroth_moment = tofpipe::sim::ZerothMoment::estimated;
+    if (phase_scheme == "single") capture.phase_scheme = tofpipe::sim::PhaseScheme::single;
+    if (phase_scheme == "harmonic_cancellation") {
+      capture.phase_scheme = tofpipe::sim::PhaseScheme::harmonic_cancellation;
+    }
+    if (phase_scheme == "arccos") capture.phase_scheme = tofpipe::sim::PhaseScheme::arccos;
+    if (phase_steps > 0) capture.phase_steps = static_cast<std::uint32_t>(phase_steps);
+  }
   const std::uint32_t camera = find_camera(scene, camera_param);
   const std::string camera_name = scene.cameras[camera].name;
   check_topic_segment(camera_name);
