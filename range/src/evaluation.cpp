@@ -6,6 +6,7 @@
 #include <complex>
 #include <cstdio>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 
 #include "tofpipe/calibration/calibration_pipeline.hpp"
@@ -120,7 +121,12 @@ bool valid_output(std::uint8_t status, std::uint8_t returns) {
 
 EvaluationResult evaluate(const EvaluationOptions& options) {
   if (options.frames == 0) throw std::invalid_argument("evaluate: frames = 0: must be >= 1");
-  sim::Scene scene = sim::load_scene(options.scene_path);
+  sim::Scene scene;
+  try {
+    scene = sim::load_scene(options.scene_path);
+  } catch (const sim::SceneError& e) {
+    throw std::invalid_argument(e.what());  // a bad scene is a usage error (exit 2)
+  }
   if (scene.cameras.empty())
     throw std::invalid_argument("evaluate: " + options.scene_path + ": no camera");
   apply_overrides(scene.cameras.at(0), options);
@@ -246,8 +252,9 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
       config.intrinsics = {camera.intrinsics.fx,
                            camera.intrinsics.fy > 0 ? camera.intrinsics.fy : camera.intrinsics.fx,
                            config.intrinsics.cx, config.intrinsics.cy};
-    config.compute_range_interval = false;  // not evaluated here
-    config.solver.noise_sigma = sigma;
+    config.compute_range_interval = false;                    // not evaluated here
+    config.solver.noise_sigma = sigma / std::numbers::sqrt2;  // BatchParams: per real part
+    config.solver.relative_threshold = options.relative_threshold;
     if (method == core::Method::two_dirac && m < 4) {
       say(options, "two_dirac needs m >= 4: skipped at m = " + std::to_string(m));
       continue;

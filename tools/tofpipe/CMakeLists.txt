@@ -32,6 +32,12 @@ if(TOFPIPE_CLI_HAS_SIM AND TARGET tofpipe::calibration AND
   list(APPEND TOFPIPE_CLI_LIBS tofpipe::calibration)
   set(TOFPIPE_CLI_HAS_CALIBRATE 1)
 endif()
+# `tofpipe evaluate` (evaluate_command.cpp, on tofpipe::range_evaluation: sim -> calibration -> range).
+if(TARGET tofpipe::range_evaluation AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_command.cpp)
+  list(APPEND TOFPIPE_CLI_SOURCES evaluate_command.cpp)
+  list(APPEND TOFPIPE_CLI_LIBS tofpipe::range_evaluation)
+  set(TOFPIPE_CLI_HAS_EVALUATE 1)
+endif()
 tofpipe_executable(tofpipe SOURCES ${TOFPIPE_CLI_SOURCES} LIBS ${TOFPIPE_CLI_LIBS})
 if(TOFPIPE_CLI_HAS_SIM)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_SIM=1
@@ -42,6 +48,9 @@ if(TOFPIPE_CLI_HAS_MOMENTS)
 endif()
 if(TOFPIPE_CLI_HAS_CALIBRATE)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_CALIBRATE=1)
+endif()
+if(TOFPIPE_CLI_HAS_EVALUATE)
+  target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_EVALUATE=1)
 endif()
 set_target_properties(tofpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 # `tofpipe moments` test (engineer C): the command body through a CLI::App, no main needed.

@@ -16,6 +16,9 @@
 #ifdef TOFPIPE_CLI_HAS_SIM
 #include "sim_command.hpp"
 #endif
+#ifdef TOFPIPE_CLI_HAS_EVALUATE
+#include "evaluate_command.hpp"
+#endif
 #ifdef TOFPIPE_CLI_HAS_CALIBRATE
 #include "calibrate_command.hpp"
 #endif
@@ -37,6 +40,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef TOFPIPE_CLI_HAS_SIM
   tofpipe::cli::add_sim_command(app);
+#endif
+#ifdef TOFPIPE_CLI_HAS_EVALUATE
+  tofpipe::cli::add_evaluate_command(app);
 #endif
 #ifdef TOFPIPE_CLI_HAS_CALIBRATE
   tofpipe::cli::add_calibrate_command(app);

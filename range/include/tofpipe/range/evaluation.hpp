@@ -40,6 +40,8 @@ struct EvaluationOptions {
   /// Noise σ per complex moment for adaptive / two_frequency [moment units]; 0: measured from
   /// the calibrated frames (the spread of b_1 over the takes, see docs/range.md).
   double noise_sigma = 0;
+  /// A return counts if its weight ≥ this × the strongest (BatchParams::relative_threshold).
+  float relative_threshold = 0.1f;
   std::function<void(std::string_view)> progress;  ///< one line per stage (may be empty)
 };
 

@@ -1,0 +1,67 @@
+// Accuracy regression through the evaluation library (issue 5 acceptance, small): the corner
+// (sim/scenes/corner_range.yaml, seed 000 Fig. 12: diffuse multipath) and the mirror wall (Fig. 6:
+// three sparse returns) at 64×48, one output frame, m = 4 at 23 MHz, shot noise on. Thresholds:
+// the 320×240 measurement in docs/range.md plus margin.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "tofpipe/range/evaluation.hpp"
+
+namespace tofpipe::range {
+namespace {
+
+const MethodEvaluation& of(const EvaluationResult& r, core::Method method) {
+  for (const auto& me : r.methods)
+    if (me.method == method) return me;
+  throw std::runtime_error("method missing");
+}
+
+EvaluationResult run(const char* scene) {
+  EvaluationOptions o;
+  o.scene_path = std::string(TOFPIPE_SOURCE_DIR "/sim/scenes/") + scene;
+  o.width = 64;
+  o.height = 48;
+  o.frames = 1;
+  o.calibration_takes = 8;
+  o.threads = 2;
+  const EvaluationResult r = evaluate(o);
+  std::printf("%s", format_table(r).c_str());
+  return r;
+}
+
+TEST(RangeEvaluation, CornerAdaptiveBeatsNaiveOnMultipath) {
+  const EvaluationResult r = run("corner_range.yaml");
+  ASSERT_GT(r.multipath_pixels, r.scene_pixels / 4);
+  const auto& naive = of(r, core::Method::naive);
+  const auto& adaptive = of(r, core::Method::adaptive);
+  const auto& mese = of(r, core::Method::mese);
+  // Measured at 64×48 (docs/range.md): naive 11.55 cm, MESE 1.20 cm, adaptive 2.32 cm; at
+  // 320×240: 11.57 / 1.21 / 2.31 cm. Thresholds: the measurement ± about 30 %.
+  EXPECT_GT(naive.multipath.mae_m, 0.09);
+  EXPECT_LT(mese.multipath.mae_m, 0.016);
+  EXPECT_LT(adaptive.multipath.mae_m, 0.03);
+  EXPECT_GT(naive.multipath.mae_m, 4.0 * adaptive.multipath.mae_m);
+  EXPECT_GT(naive.multipath.mae_m, 7.0 * mese.multipath.mae_m);
+  EXPECT_EQ(adaptive.all.flagged, 0.0);
+}
+
+TEST(RangeEvaluation, MirrorWallMultipathCorrected) {
+  // Three sparse returns per wall pixel (seed 000 Fig. 6). Measured at 64×48: naive 17.6 cm,
+  // MESE 1.59 cm, Pisarenko 2.78 cm, adaptive 2.59 cm (docs/range.md).
+  const EvaluationResult r = run("mirror_wall.yaml");
+  EXPECT_GT(of(r, core::Method::naive).all.mae_m, 0.15);
+  EXPECT_LT(of(r, core::Method::mese).all.mae_m, 0.021);
+  EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 0.034);
+  EXPECT_LT(of(r, core::Method::pisarenko).all.mae_m, 0.036);
+}
+
+TEST(RangeEvaluation, BadSceneIsAnInvalidArgument) {
+  EvaluationOptions o;
+  o.scene_path = "/nonexistent/scene.yaml";
+  EXPECT_THROW(evaluate(o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tofpipe::range
