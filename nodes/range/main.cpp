@@ -96,7 +96,7 @@ int run(Node& node) {
       "noise per real component of a calibrated moment (adaptive / two_frequency; docs/range.md)");
   const bool confidence = node.declare_bool("confidence", true, "Karlsson-Georgiou confidence");
   const bool range_interval =
-      node.declare_bool("range_interval", true, "range_lower_m / range_upper_m from the bounds");
+      node.declare_bool("range_interval", false, "range_lower_m / range_upper_m from the bounds");
   const auto queue = node.declare<std::uint64_t>("queue_capacity", 2, "frames", 1, 64,
                                                  "moment frames queued before the oldest drops");
 

@@ -61,6 +61,7 @@ RangeConfig config_for(Method method, std::uint32_t threads = 1) {
   c.threads = threads;
   c.intrinsics = intrinsics_from_fov(kW, kH, 74.0);
   c.solver.noise_sigma = 1e-4;  // noise-free synthetic moments (b₀ ~ 1)
+  c.compute_range_interval = true;
   return c;
 }
 

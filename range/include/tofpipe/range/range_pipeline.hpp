@@ -55,9 +55,11 @@ struct RangeConfig {
   /// Planes of returns_* in use (1..Limits.MAX_RETURNS); only plane 0 carries data (see above).
   std::uint32_t max_returns = 1;
   Intrinsics intrinsics{};
-  /// Karlsson–Georgiou confidence (O(m³) per pixel) and the range interval (O(m²) per step).
+  /// Karlsson–Georgiou confidence (O(m³) per pixel: ≈ 1 µs/px at m = 4 on this box).
   bool compute_confidence = true;
-  bool compute_range_interval = true;
+  /// range_lower_m / range_upper_m from the bounds (≈ 3 µs/px at m = 4: off by default; when
+  /// off both equal range_m).
+  bool compute_range_interval = false;
   /// Solver settings (relative threshold, biasing, noise σ of adaptive / two_frequency, Poisson
   /// r, ...). method, m, base_frequency_hz and compute_confidence are set by prepare().
   core::BatchParams solver{};

@@ -1,0 +1,95 @@
+// range_bench: RangePipeline::process at 320×240, m = 4 at 23 MHz, per method and thread count
+// (issue 5: 30 fps at 320×240 on 2 cores with sim, calibration and range running; results in
+// docs/range.md). Input: a frame of 1–3 Diracs per pixel plus a uniform part and noise σ = 3e-3
+// b₀ (the mix of single, sparse and diffuse pixels of the reference scenes).
+//   BM_RangeProcess/<method>/threads:<n>/extras:<0|1|2>   frames/s in the counter "fps";
+//   extras = 0: no bounds; 1: Karlsson–Georgiou confidence; 2: confidence and range interval.
+//   build/bench/range_bench --benchmark_filter='BM_RangeProcess/mese'
+#include <benchmark/benchmark.h>
+
+#include <complex>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "tofpipe/core/conventions.hpp"
+#include "tofpipe/range/range_pipeline.hpp"
+
+namespace {
+
+using tofpipe::core::Method;
+constexpr std::uint32_t kW = 320, kH = 240, kM = 4;
+constexpr double kF = 23e6;
+
+std::unique_ptr<tofpipe::msgs::MomentFrame> make_frame() {
+  auto frame = std::make_unique<tofpipe::msgs::MomentFrame>();
+  frame->width = kW;
+  frame->height = kH;
+  frame->m = kM;
+  frame->base_frequency_hz = kF;
+  const std::size_t n = std::size_t(kW) * kH;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> range(0.5, 6.0), weight(0.1, 1.0);
+  std::normal_distribution<double> noise(0.0, 3e-3);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::complex<double> b[kM + 1] = {0.05 * double(p % 4)};
+    for (std::size_t k = 0; k < 1 + p % 3; ++k) {
+      const double phi = 4 * std::numbers::pi * kF * range(rng) / tofpipe::core::kSpeedOfLight;
+      const double w = weight(rng);
+      for (std::uint32_t j = 0; j <= kM; ++j) b[j] += w * std::polar(1.0, j * phi);
+    }
+    for (std::uint32_t j = 0; j <= kM; ++j) {
+      frame->moments_re[j * n + p] = float(b[j].real() + (j ? noise(rng) : 0.0));
+      frame->moments_im[j * n + p] = j == 0 ? 0.0f : float(b[j].imag() + noise(rng));
+    }
+    frame->status[p] = 0;
+  }
+  return frame;
+}
+
+void BM_RangeProcess(benchmark::State& state, Method method) {
+  static const auto frame = make_frame();
+  tofpipe::range::RangeConfig config;
+  config.method = method;
+  config.threads = std::uint32_t(state.range(0));
+  config.compute_confidence = state.range(1) >= 1;
+  config.compute_range_interval = state.range(1) >= 2;
+  config.intrinsics = tofpipe::range::intrinsics_from_fov(kW, kH, 74.0);
+  config.solver.noise_sigma = 3e-3;
+  tofpipe::range::RangePipeline pipeline;
+  pipeline.prepare(config, kW, kH, kM, kF);
+  auto out = std::make_unique<tofpipe::msgs::RangeFrame>();
+  auto cloud = std::make_unique<tofpipe::msgs::PointCloud>();
+  for (auto _ : state) {
+    pipeline.process(*frame, *out, cloud.get());
+    benchmark::DoNotOptimize(out->range_m[0]);
+  }
+  state.counters["fps"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["px/s"] =
+      benchmark::Counter(double(state.iterations()) * kW * kH, benchmark::Counter::kIsRate);
+}
+
+void register_all() {
+  for (Method m : {Method::naive, Method::two_frequency, Method::two_dirac, Method::mese,
+                   Method::pisarenko, Method::adaptive}) {
+    benchmark::RegisterBenchmark(
+        ("BM_RangeProcess/" + std::string(tofpipe::core::to_string(m))).c_str(),
+        [m](benchmark::State& s) { BM_RangeProcess(s, m); })
+        ->ArgNames({"threads", "extras"})
+        ->ArgsProduct({{1, 2}, {0, 1, 2}})
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
