@@ -16,3 +16,8 @@ if(TARGET tofpipe_node_sim)
     LIBS tofpipe::launcher tofpipe::transport tofpipe::sim LABELS roudi RUN_SERIAL TIMEOUT 180)
   add_dependencies(sim_node_test tofpipe tofpipe_node_sim)
 endif()
+if(TARGET tofpipe_node_sim AND TARGET tofpipe_node_calibration)
+  tofpipe_test(sim_pipeline_test sim_pipeline_test.cpp
+    LIBS tofpipe::launcher tofpipe::transport tofpipe::core LABELS roudi RUN_SERIAL TIMEOUT 120)
+  add_dependencies(sim_pipeline_test tofpipe tofpipe_nodes)
+endif()

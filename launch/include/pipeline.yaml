@@ -1,6 +1,6 @@
 # The processing chain after a camera source (the sim node, later the capture node), issue 5:
 #   /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points → file_writer, monitor
-# (range, file_writer and monitor join as their nodes land.) Included by launch/sim.yaml and
+# (file_writer and monitor join as their nodes land.) Included by launch/sim.yaml and
 # launch/sim_corner.yaml; arguments it does not get from its include take the includer's value of
 # the same name, then the defaults below (docs/pipeline.md).
 args:
@@ -25,4 +25,11 @@ nodes:
       takes: $(arg takes)
       smoothing_sigma_px: $(arg smoothing_sigma_px)
       b0: $(arg b0)
+    restart: on-failure
+  - name: range
+    type: range
+    params:
+      camera: $(arg camera)
+      method: $(arg method)
+      scene: $(arg scene)
     restart: on-failure
