@@ -244,6 +244,13 @@ void FrameFileWriter::offer_cloud(const msgs::PointCloud& cloud) noexcept {
   }
 }
 
+void FrameFileWriter::abandon_cloud() noexcept {
+  if (!awaiting_cloud()) return;
+  clouds_missing_.fetch_add(1, std::memory_order_relaxed);
+  submit(pending_);
+  pending_ = nullptr;
+}
+
 // ---- writer thread -----------------------------------------------------------------------------
 
 void FrameFileWriter::flush() {

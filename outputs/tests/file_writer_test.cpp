@@ -161,6 +161,30 @@ TEST(FrameFileWriter, WritesAFrameWhoseCloudNeverCameWithoutIt) {
   EXPECT_TRUE(fs::exists(writer.file_stem(1) + "_points.pcd"));
 }
 
+TEST(FrameFileWriter, AwaitsTheCloudOfASelectedFrameUntilAbandoned) {
+  const fs::path dir = temp_dir("writer_abandon");
+  FrameFileWriter writer(options_for(dir, "exr,pcd", 2));
+  const auto range = make_range(8, 8, 4, 100);
+  EXPECT_FALSE(writer.awaiting_cloud());
+  writer.offer_range(*range);
+  EXPECT_TRUE(writer.awaiting_cloud());
+  const auto old_cloud = make_cloud(8, 8, 50);  // an older capture's cloud: not this frame's
+  writer.offer_cloud(*old_cloud);
+  EXPECT_TRUE(writer.awaiting_cloud());
+  writer.abandon_cloud();
+  EXPECT_FALSE(writer.awaiting_cloud());
+  const auto unselected = make_range(8, 8, 5, 200);  // every_n = 2: not written
+  writer.offer_range(*unselected);
+  EXPECT_FALSE(writer.awaiting_cloud());
+  writer.flush();
+  const FileWriterCounters c = writer.counters();
+  EXPECT_EQ(c.frames_written, 1U);
+  EXPECT_EQ(c.clouds_missing, 1U);
+  EXPECT_TRUE(fs::exists(writer.file_stem(4) + "_depth.exr"));
+  EXPECT_FALSE(fs::exists(writer.file_stem(4) + "_points.pcd"));
+  EXPECT_FALSE(fs::exists(writer.file_stem(5) + "_depth.exr"));
+}
+
 TEST(FrameFileWriter, DropsAndCountsWhenEveryBufferIsBusy) {
   // One buffer, full-size frames offered back to back: the writer thread is busy with the first
   // (four images and a cloud of 640 × 480) while the others arrive, so they are dropped, never

@@ -77,6 +77,11 @@ class FrameFileWriter {
   // ---- receive path: one thread, noexcept, no allocation ----
   void offer_range(const msgs::RangeFrame& frame) noexcept;
   void offer_cloud(const msgs::PointCloud& cloud) noexcept;
+  /// True while a selected range frame waits for its cloud (the node then takes clouds before
+  /// the next range frame, so the pair is not broken by a frame that overtakes).
+  bool awaiting_cloud() const noexcept { return pending_ != nullptr && pending_->has_range; }
+  /// Gives up on the awaited cloud: the frame is written without one (clouds_missing).
+  void abandon_cloud() noexcept;
 
   /// Blocks until everything handed to the writer thread so far is written (tests, shutdown).
   void flush();
