@@ -18,6 +18,14 @@ args:
   realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
   threads: {default: 2, description: "sim: frames filled in parallel"}
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic the sim follows"}
+  # The capture plan (replaces the scene camera's capture: block; 0 / -1 / "" = the scene's). Record
+  # the table with the same: tofpipe calibrate ... --order 3 --base-frequency-hz 23e6.
+  base_frequency_hz: {default: 0, description: "sim: base frequency f [Hz] (0 = the scene's)"}
+  order: {default: -1, description: "sim: harmonics 1..m (-1 = the scene's)"}
+  exposure_s: {default: 0, description: "sim: exposure per quad [s] (0 = the scene's)"}
+  zeroth_moment: {default: "", description: "sim: low_frequency | unmodulated | estimated (empty = the scene's)"}
+  phase_scheme: {default: "", description: "sim: single | harmonic_cancellation | arccos (empty = the scene's)"}
+  phase_steps: {default: 0, description: "sim: sub-exposures of the phase scheme (0 = the scene's)"}
   takes: {default: 1, description: "calibration: raw frames averaged per moment frame"}
   smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
   b0: {default: measured, description: "calibration: b0 measured or estimated"}
@@ -38,4 +46,10 @@ nodes:
       realtime: $(arg realtime)
       threads: $(arg threads)
       plan_topic: $(arg plan_topic)
+      base_frequency_hz: $(arg base_frequency_hz)
+      order: $(arg order)
+      exposure_s: $(arg exposure_s)
+      zeroth_moment: $(arg zeroth_moment)
+      phase_scheme: $(arg phase_scheme)
+      phase_steps: $(arg phase_steps)
     restart: on-failure
