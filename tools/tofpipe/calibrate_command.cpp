@@ -102,6 +102,22 @@ PlaneSummary summarise_plane(const calibration::CalibrationTable& table, std::ui
 
 }  // namespace
 
+void apply_plan_options(const CalibrateOptions& options, sim::CaptureSpec& capture) {
+  if (options.base_frequency_hz > 0) capture.base_frequency_hz = options.base_frequency_hz;
+  if (options.order >= 0) capture.order = static_cast<std::uint32_t>(options.order);
+  if (options.exposure_s > 0) capture.exposure_s = options.exposure_s;
+  if (options.zeroth_moment == "low_frequency")
+    capture.zeroth_moment = sim::ZerothMoment::low_frequency;
+  if (options.zeroth_moment == "unmodulated")
+    capture.zeroth_moment = sim::ZerothMoment::unmodulated;
+  if (options.zeroth_moment == "estimated") capture.zeroth_moment = sim::ZerothMoment::estimated;
+  if (options.phase_scheme == "single") capture.phase_scheme = sim::PhaseScheme::single;
+  if (options.phase_scheme == "harmonic_cancellation")
+    capture.phase_scheme = sim::PhaseScheme::harmonic_cancellation;
+  if (options.phase_scheme == "arccos") capture.phase_scheme = sim::PhaseScheme::arccos;
+  if (options.phase_steps > 0) capture.phase_steps = options.phase_steps;
+}
+
 sim::Scene make_calibration_setup(const sim::Scene& target, std::uint32_t camera,
                                   const sim::Scene& setup) {
   if (camera >= target.cameras.size()) {
@@ -169,6 +185,8 @@ int run_calibrate(const CalibrateOptions& options, std::ostream& out, std::ostre
     target = sim::load_scene(resolve(options.scene));
     if (options.seed >= 0) target.render.seed = static_cast<std::uint64_t>(options.seed);
     camera = find_camera(target, options.camera);
+    apply_plan_options(options, target.cameras[camera].capture);
+    sim::validate_scene(target);  // the plan options within the camera's limits
     setup_file = sim::load_scene(resolve(options.calibration_scene));
     setup = make_calibration_setup(target, camera, setup_file);
   } catch (const std::exception& e) {
@@ -314,6 +332,23 @@ void add_calibrate_command(CLI::App& root) {
                    "the calibration setup (one synthetic Dirac per pixel)")
       ->capture_default_str();
   command->add_flag("!--no-progress", options->progress, "no progress bar");
+  // The sim node's plan parameters (launch/sim.yaml passes the same): 0 / -1 / "" = the scene's.
+  command->add_option("--base-frequency-hz", options->base_frequency_hz, "plan: base frequency f")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
+  command->add_option("--order", options->order, "plan: harmonics m (-1: the scene's)")
+      ->check(CLI::Range(-1, 8))
+      ->capture_default_str();
+  command->add_option("--exposure-s", options->exposure_s, "plan: exposure per quad [s]")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  command->add_option("--zeroth-moment", options->zeroth_moment, "plan: how b0 is captured")
+      ->check(CLI::IsMember({"", "low_frequency", "unmodulated", "estimated"}));
+  command->add_option("--phase-scheme", options->phase_scheme, "plan: in-exposure phase scheme")
+      ->check(CLI::IsMember({"", "single", "harmonic_cancellation", "arccos"}));
+  command->add_option("--phase-steps", options->phase_steps, "plan: phase scheme sub-exposures")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
   command->callback([options] { exit_with(run_calibrate(*options, std::cout, std::cerr)); });
 }
 

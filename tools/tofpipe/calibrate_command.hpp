@@ -7,6 +7,8 @@
 //   build-run/calibration/mirror_wall.exr
 //       [--camera NAME|INDEX] [--takes 20] [--seed S]
 //       [--calibration-scene sim/scenes/calibration.yaml]
+//       [--base-frequency-hz F] [--order M] [--exposure-s T] [--zeroth-moment MODE]
+//       [--phase-scheme SCHEME] [--phase-steps N]      (the sim node's plan parameters)
 //
 // The camera that is calibrated is THE SAME CAMERA the target scene (and so the sim node) uses:
 // its sensor spec (incl. the fixed pattern, which the sim draws from the scene seed and the camera
@@ -40,7 +42,19 @@ struct CalibrateOptions {
   std::uint32_t takes = 20;  ///< takes recorded (outliers rejected), 1..kMaxTakes
   std::int64_t seed = -1;    ///< -1: the target scene's render.seed (what the sim node uses)
   bool progress = true;      ///< progress bar on stderr
+  // The capture plan as the sim node's launch parameters give it (replacing the camera's
+  // `capture:` block; 0 / -1 / "" keep the scene's value): the table must be recorded with the
+  // plan the sim runs (CalibrationTable::check_compatible).
+  double base_frequency_hz = 0;  ///< f [Hz]
+  std::int32_t order = -1;       ///< m
+  double exposure_s = 0;         ///< per quad [s]
+  std::string zeroth_moment;     ///< low_frequency | unmodulated | estimated
+  std::string phase_scheme;      ///< single | harmonic_cancellation | arccos
+  std::uint32_t phase_steps = 0;
 };
+
+/// Applies the plan options above to a camera's capture (as the sim node does).
+void apply_plan_options(const CalibrateOptions& options, sim::CaptureSpec& capture);
 
 /// Frame index of the first calibration take: the setup runs as a warmed-up sensor (frame 10^6,
 /// 9.3 h at 30 fps: any thermal drift has saturated) and its noise streams are not those of the
