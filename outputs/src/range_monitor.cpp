@@ -93,6 +93,7 @@ void RangeMonitor::on_range(const msgs::RangeFrame& frame, std::int64_t receive_
 RangeMonitorReport RangeMonitor::report(std::int64_t now_ns) noexcept {
   RangeMonitorReport out = window_;
   out.range = topic_.snapshot(now_ns);
+  out.truth_ring = truths_.capacity();
   out.usable = usable_.summarise_and_reset();
   out.multipath = multipath_.summarise_and_reset();
   window_ = RangeMonitorReport{};
@@ -172,6 +173,13 @@ std::string format_report(const std::string& camera, const RangeMonitorReport& r
     ++listed;
   }
   if (!detail.empty()) out += " (" + detail + ")";
+  if (r.truth_frames == 0 && r.truth_received > 0 && r.truth_size_mismatch == 0) {
+    // Truth came but was overwritten before its range frame: the pipeline lags by more than
+    // the ring (or the stamps are not propagated).
+    append(out, " | ground truth not matched (kept: last %llu)",
+           static_cast<unsigned long long>(r.truth_ring));
+    return out;
+  }
   if (r.truth_frames == 0) {
     out += " | no ground truth";
     if (r.truth_size_mismatch > 0) {

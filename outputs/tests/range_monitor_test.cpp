@@ -154,6 +154,24 @@ TEST(RangeMonitor, UnmatchedOrMismatchedTruthIsNotCompared) {
   EXPECT_NE(line.find("no ground truth (1 of another size)"), std::string::npos) << line;
 }
 
+TEST(RangeMonitor, TruthOverwrittenBeforeItsRangeFrameIsReported) {
+  // A pipeline lagging by more than the ring: three truths came, the range frame is the first's.
+  RangeMonitor monitor(2, 0);
+  auto truth = make_truth(4, 4, 100);
+  monitor.on_truth(*truth);
+  truth->header.stamp_capture_ns = 200;
+  monitor.on_truth(*truth);
+  truth->header.stamp_capture_ns = 300;
+  monitor.on_truth(*truth);
+  auto frame = make_range(4, 4, 0, 100);
+  monitor.on_range(*frame, 400);
+  const RangeMonitorReport r = monitor.report(kMs);
+  EXPECT_EQ(r.truth_received, 3U);
+  EXPECT_EQ(r.truth_frames, 0U);
+  const std::string line = format_report("cam", r);
+  EXPECT_NE(line.find("ground truth not matched (kept: last 2)"), std::string::npos) << line;
+}
+
 TEST(RangeMonitor, HugeErrorsReadAsOverflowNotGarbage) {
   RangeMonitor monitor(2, 0);
   auto truth = make_truth(2, 2, 10);

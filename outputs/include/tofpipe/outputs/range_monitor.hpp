@@ -44,6 +44,7 @@ struct RangeMonitorReport {
   std::uint64_t truth_received = 0;       ///< ground truths stored in the window
   std::uint64_t truth_frames = 0;         ///< range frames matched to a ground truth
   std::uint64_t truth_size_mismatch = 0;  ///< matched, but the truth's size differs
+  std::uint64_t truth_ring = 0;           ///< ground truths the monitor keeps for matching
   ErrorSummary usable;                    ///< every usable pixel with a known true range
   ErrorSummary multipath;                 ///< the multipath ones among them
 
@@ -89,7 +90,8 @@ class RangeMonitor {
 /// "tof0 30.0 fps | latency p50 12.1 ms p99 18.4 ms | drops 0 | flagged 3.2% (no_signal 2.9%,
 ///  saturated 0.3%) | MAE 4.1 mm, median 2.8 mm (76800 px) | multipath MAE 9.0 mm, median 6.1 mm
 ///  (2100 px) | truth 30/30"
-/// or "... | no ground truth" when none matched in the window.
+/// or "... | no ground truth" when none arrived in the window, or "... | ground truth not matched
+/// (kept: last 8)" when it arrived but no range frame found its own (latency beyond the ring).
 std::string format_report(const std::string& camera, const RangeMonitorReport& report);
 
 }  // namespace tofpipe::outputs
