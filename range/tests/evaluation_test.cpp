@@ -4,6 +4,7 @@
 // the 320×240 measurement in docs/range.md plus margin.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -37,24 +38,29 @@ TEST(RangeEvaluation, CornerAdaptiveBeatsNaiveOnMultipath) {
   const auto& naive = of(r, core::Method::naive);
   const auto& adaptive = of(r, core::Method::adaptive);
   const auto& mese = of(r, core::Method::mese);
-  // Measured at 64×48 (docs/range.md): naive 11.55 cm, MESE 1.20 cm, adaptive 2.32 cm; at
-  // 320×240: 11.57 / 1.21 / 2.31 cm. Thresholds: the measurement ± about 30 %.
+  // Measured at 64×48 (docs/range.md): naive 11.55 cm, MESE 1.20 cm, Pisarenko 2.55 cm,
+  // adaptive 1.26 cm (the core's own adaptive policy: 2.32 cm). Thresholds: the measurement
+  // with about 30 % margin; adaptive within 15 % of the best single method (issue 5: 10 % at
+  // 320×240).
   EXPECT_GT(naive.multipath.mae_m, 0.09);
   EXPECT_LT(mese.multipath.mae_m, 0.016);
-  EXPECT_LT(adaptive.multipath.mae_m, 0.03);
-  EXPECT_GT(naive.multipath.mae_m, 4.0 * adaptive.multipath.mae_m);
-  EXPECT_GT(naive.multipath.mae_m, 7.0 * mese.multipath.mae_m);
+  EXPECT_LT(adaptive.multipath.mae_m, 0.017);
+  EXPECT_GT(naive.multipath.mae_m, 7.0 * adaptive.multipath.mae_m);
+  EXPECT_LT(adaptive.multipath.mae_m,
+            1.15 * std::min(mese.multipath.mae_m, of(r, core::Method::pisarenko).multipath.mae_m));
   EXPECT_EQ(adaptive.all.flagged, 0.0);
 }
 
 TEST(RangeEvaluation, MirrorWallMultipathCorrected) {
   // Three sparse returns per wall pixel (seed 000 Fig. 6). Measured at 64×48: naive 17.6 cm,
-  // MESE 1.59 cm, Pisarenko 2.78 cm, adaptive 2.59 cm (docs/range.md).
+  // MESE 1.59 cm, Pisarenko 2.78 cm, adaptive 1.58 cm (docs/range.md).
   const EvaluationResult r = run("mirror_wall.yaml");
+  const double adaptive = of(r, core::Method::adaptive).all.mae_m;
   EXPECT_GT(of(r, core::Method::naive).all.mae_m, 0.15);
   EXPECT_LT(of(r, core::Method::mese).all.mae_m, 0.021);
-  EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 0.034);
+  EXPECT_LT(adaptive, 0.021);
   EXPECT_LT(of(r, core::Method::pisarenko).all.mae_m, 0.036);
+  EXPECT_LT(adaptive, 1.15 * of(r, core::Method::mese).all.mae_m);
 }
 
 TEST(RangeEvaluation, BadSceneIsAnInvalidArgument) {
