@@ -21,3 +21,8 @@ if(TARGET tofpipe_node_sim AND TARGET tofpipe_node_calibration)
     LIBS tofpipe::launcher tofpipe::transport tofpipe::core LABELS roudi RUN_SERIAL TIMEOUT 120)
   add_dependencies(sim_pipeline_test tofpipe tofpipe_nodes)
 endif()
+if(TARGET tofpipe_node_file_writer AND TARGET tofpipe_node_monitor)
+  tofpipe_test(outputs_nodes_test outputs_nodes_test.cpp
+    LIBS tofpipe::launcher tofpipe::transport tofpipe::sim LABELS roudi RUN_SERIAL TIMEOUT 120)
+  add_dependencies(outputs_nodes_test tofpipe tofpipe_node_file_writer tofpipe_node_monitor)
+endif()

@@ -92,13 +92,15 @@ int run(Node& node) {
   }
 
   // ---- setup: topics ----
+  // Queue 1: the writer wants the newest frame, and each queued sample holds a chunk of the
+  // pool that RangeFrame, PointCloud and GroundTruth share (config/roudi.toml).
   const std::string prefix = "/tofpipe/" + camera;
   auto range_in =
-      node.subscribe<tofpipe::msgs::RangeFrame>(prefix + "/range", {.queue_capacity = 2});
+      node.subscribe<tofpipe::msgs::RangeFrame>(prefix + "/range", {.queue_capacity = 1});
   std::optional<tofpipe::runtime::Input<tofpipe::msgs::PointCloud>> points_in;
   if (options.formats.needs_cloud()) {
     points_in.emplace(
-        node.subscribe<tofpipe::msgs::PointCloud>(prefix + "/points", {.queue_capacity = 2}));
+        node.subscribe<tofpipe::msgs::PointCloud>(prefix + "/points", {.queue_capacity = 1}));
   }
   std::error_code ec;
   const std::string where = std::filesystem::absolute(out_dir, ec).lexically_normal().string();
