@@ -32,6 +32,7 @@ args:
   method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
   out_dir: {default: $(dirname)/../build-run/output/mirror_wall, description: "file writer output folder"}
   every_n: {default: 30, description: "file writer: every n-th range frame"}
+  formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}
   interval_s: {default: 1, description: "monitor: statistics interval [s]"}
 include:
   - file: include/pipeline.yaml

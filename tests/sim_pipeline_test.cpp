@@ -107,11 +107,11 @@ struct Truth {
   }
   const std::string prefix = "/tofpipe/" + camera;
   auto moments_sub =
-      transport::Subscriber<msgs::MomentFrame>::create(prefix + "/moments", {.queue_capacity = 4});
+      transport::Subscriber<msgs::MomentFrame>::create(prefix + "/moments", {.queue_capacity = 2});
   auto range_sub =
-      transport::Subscriber<msgs::RangeFrame>::create(prefix + "/range", {.queue_capacity = 4});
+      transport::Subscriber<msgs::RangeFrame>::create(prefix + "/range", {.queue_capacity = 2});
   auto truth_sub = transport::Subscriber<msgs::GroundTruth>::create(prefix + "/ground_truth",
-                                                                    {.queue_capacity = 4});
+                                                                    {.queue_capacity = 2});
   if (!moments_sub || !range_sub || !truth_sub) {
     std::fprintf(out, "subscribe failed\n");
     std::fclose(out);

@@ -1,8 +1,7 @@
 # The processing chain after a camera source (the sim node, later the capture node), issue 5:
 #   /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points → file_writer, monitor
-# (file_writer and monitor join as their nodes land.) Included by launch/sim.yaml and
-# launch/sim_corner.yaml; arguments it does not get from its include take the includer's value of
-# the same name, then the defaults below (docs/pipeline.md).
+# Included by launch/sim.yaml and launch/sim_corner.yaml; arguments it does not get from its
+# include take the includer's value of the same name, then the defaults below (docs/pipeline.md).
 args:
   camera: {default: tof0, description: "camera name (the scene's): topics /tofpipe/<camera>/..."}
   scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (range intrinsics)"}
@@ -14,6 +13,7 @@ args:
   method: {default: adaptive, description: "range method: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
   out_dir: {default: $(dirname)/../../build-run/output, description: "where the file writer writes"}
   every_n: {default: 30, description: "file writer: write every n-th range frame"}
+  formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}
   interval_s: {default: 1, description: "monitor: statistics interval [s]"}
 nodes:
   - name: calibration
@@ -32,4 +32,18 @@ nodes:
       camera: $(arg camera)
       method: $(arg method)
       scene: $(arg scene)
+    restart: on-failure
+  - name: file_writer
+    type: file_writer
+    params:
+      camera: $(arg camera)
+      out_dir: $(arg out_dir)
+      every_n: $(arg every_n)
+      formats: $(arg formats)
+    restart: on-failure
+  - name: monitor
+    type: monitor
+    params:
+      camera: $(arg camera)
+      interval_s: $(arg interval_s)
     restart: on-failure
