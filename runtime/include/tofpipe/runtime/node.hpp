@@ -207,6 +207,7 @@ class Node {
         auto sample = input.take();
         if (!sample) break;
         on_sample(sample.value());
+        housekeeping();  // a consumer slower than its input never leaves this loop
       }
     }
     return finish();
