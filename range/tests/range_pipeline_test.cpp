@@ -10,6 +10,8 @@
 
 #include "../../core/tests/allocation_counter.hpp"
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/core/model_selection.hpp"
+#include "tofpipe/core/toeplitz.hpp"
 #include "tofpipe/range/range_pipeline.hpp"
 
 namespace tofpipe::range {
@@ -270,6 +272,78 @@ std::unique_ptr<msgs::MomentFrame> noisy_frame(std::uint32_t m) {
     }
   }
   return frame;
+}
+
+TEST(RangePipeline, AdaptiveRoutesFullOrderSparseAndDiffusePixelsToMese) {
+  // Diffuse pixels (a continuous transient: 40 equal Diracs spread over 2.0..2.6 m behind a
+  // direct return at 1.5 m) with noise, biased onto the PSD boundary as the calibration does
+  // (Sec. 4.3, ε = 4e-3): core model selection calls many of them sparse with K = m. The range
+  // layer's adaptive must give exactly MESE's result there, and exactly the core adaptive's
+  // result on the pixels it keeps (single, sparse K ≤ m − 2).
+  auto frame = make_frame(4);
+  const std::size_t n = std::size_t(kW) * kH;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 2e-3);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::vector<Dirac> returns{{1.5, 1.0}};
+    if (p % 2 == 0)
+      for (int k = 0; k < 40; ++k) returns.push_back({2.0 + 0.015 * k, 0.02});
+    else
+      returns.push_back({3.5, 0.4});  // two returns: sparse K = 2
+    set_pixel(*frame, p, returns, 0.0);
+    std::array<core::Complex<float>, core::kMaxSize> b{};
+    for (std::uint32_t j = 0; j <= 4; ++j) {
+      frame->moments_re[j * n + p] += j == 0 ? 0.0f : float(noise(rng));
+      frame->moments_im[j * n + p] += j == 0 ? 0.0f : float(noise(rng));
+      b[j] = {frame->moments_re[j * n + p], frame->moments_im[j * n + p]};
+    }
+    core::bias<float>(std::span<core::Complex<float>>(b.data(), 5), 4e-3f,
+                      core::BiasMode::raise_b0);
+    for (std::uint32_t j = 0; j <= 4; ++j) {
+      frame->moments_re[j * n + p] = b[j].real();
+      frame->moments_im[j * n + p] = j == 0 ? 0.0f : b[j].imag();
+    }
+  }
+  RangeConfig adaptive = config_for(Method::adaptive), core_policy = adaptive,
+              mese = config_for(Method::mese);
+  adaptive.solver.noise_sigma = core_policy.solver.noise_sigma = mese.solver.noise_sigma = 2e-3;
+  core_policy.adaptive_max_sparse_returns = 4;
+  RangePipeline pa, pc, pm;
+  pa.prepare(adaptive, kW, kH, 4, kF);
+  pc.prepare(core_policy, kW, kH, 4, kF);
+  pm.prepare(mese, kW, kH, 4, kF);
+  auto oa = std::make_unique<msgs::RangeFrame>(), oc = std::make_unique<msgs::RangeFrame>(),
+       om = std::make_unique<msgs::RangeFrame>();
+  ASSERT_TRUE(pa.process(*frame, *oa, nullptr));
+  ASSERT_TRUE(pc.process(*frame, *oc, nullptr));
+  ASSERT_TRUE(pm.process(*frame, *om, nullptr));
+  core::ModelSelectionOptions<float> options;
+  options.noise_sigma = float(2e-3 * std::numbers::sqrt2);
+  std::size_t routed = 0, kept = 0, differs = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    std::array<core::Complex<float>, core::kMaxSize> b{};
+    for (std::uint32_t j = 0; j <= 4; ++j)
+      b[j] = {frame->moments_re[j * n + p], frame->moments_im[j * n + p]};
+    const auto d =
+        core::select_model<float>(std::span<const core::Complex<float>>(b.data(), 5), options);
+    const bool to_mese =
+        d.status == PixelStatus::ok && (d.model == core::SceneModel::diffuse ||
+                                        (d.model == core::SceneModel::sparse && d.returns > 2));
+    const msgs::RangeFrame& expected = to_mese ? *om : *oc;
+    // The MESE batch groups a different set of pixels here (its Newton refinement rounds
+    // differently, batch.hpp: ~1e-5 rad ≈ 1e-5 m at 23 MHz): equal to 1e-4 m / 1e-4 b₀.
+    EXPECT_NEAR(oa->range_m[p], expected.range_m[p], 1e-4) << p;
+    EXPECT_EQ(oa->status[p], expected.status[p]) << p;
+    EXPECT_NEAR(oa->direct[p], expected.direct[p], 1e-4) << p;
+    (to_mese ? routed : kept) += 1;
+    differs += to_mese && std::abs(oc->range_m[p] - om->range_m[p]) > 1e-3f;
+  }
+  EXPECT_GT(differs, 0u);  // the control: the core's policy answers differently there
+  // Both routes are exercised, and the direct return (1.5 m) is what MESE finds on the diffuse
+  // pixels.
+  EXPECT_GT(routed, n / 4);
+  EXPECT_GT(kept, n / 4);
+  for (std::size_t p = 0; p < n; p += 2) EXPECT_NEAR(oa->range_m[p], 1.5, 0.05) << p;
 }
 
 TEST(RangePipeline, MultithreadedOutputIsBitIdentical) {
