@@ -60,3 +60,9 @@ if(TOFPIPE_CLI_HAS_MOMENTS AND TOFPIPE_BUILD_TESTS)
   target_compile_definitions(moments_command_test PRIVATE
     TOFPIPE_VECTORS_DIR="${PROJECT_SOURCE_DIR}/../shared/vectors")
 endif()
+# `tofpipe calibrate` test: the setup is seen by the target camera; the command body, no main.
+if(TOFPIPE_CLI_HAS_CALIBRATE AND TOFPIPE_BUILD_TESTS)
+  tofpipe_test(calibrate_command_test calibrate_command_test.cpp
+    LIBS tofpipe::calibration tofpipe::sim tofpipe::transport tofpipe::runtime CLI11::CLI11)
+  target_sources(calibrate_command_test PRIVATE calibrate_command.cpp cli_common.cpp)
+endif()
