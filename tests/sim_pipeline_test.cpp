@@ -91,7 +91,8 @@ struct Truth {
   std::vector<float> returns_range_m, returns_weight;  // planar per return
 };
 
-/// The forked subscriber: collects /moments, /range and /ground_truth for `seconds`, matches
+/// The forked subscriber: collects /moments, /range and /ground_truth for `seconds` (or until
+/// `<report>.stop` exists: the launch has ended), matches
 /// them by stamp_capture_ns and writes one line per frame to `report`, then "done". Never
 /// returns.
 [[noreturn]] void subscriber_child(const std::string& camera, const std::string& report,
@@ -138,7 +139,8 @@ struct Truth {
   std::vector<Moments> moments;
   std::vector<Range> ranges;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < deadline) {
+  const std::string stop_file = report + ".stop";  // the parent: the launch has ended
+  while (std::chrono::steady_clock::now() < deadline && !fs::exists(stop_file)) {
     truth_sub.value().wait_for_data(10ms);
     while (auto s = truth_sub.value().take()) {
       const msgs::GroundTruth& g = *s.value();
@@ -332,6 +334,7 @@ class SimPipeline : public ::testing::Test {
                                   "plan_topic:=/" + camera_ + "/plan"};
     args.insert(args.end(), extra.begin(), extra.end());
     auto run = run_tofpipe(args, std::chrono::seconds(static_cast<int>(seconds) + 40));
+    std::ofstream(report_path + ".stop") << "stop\n";
     int status = 0;
     ::waitpid(child, &status, 0);
     report = parse_report(report_path);
