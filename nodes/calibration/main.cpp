@@ -55,7 +55,9 @@ void check_topic_segment(const std::string& camera) {
 }
 
 /// The table file, read and validated at start-up (size and plan are checked at the first frame).
-cal::CalibrationTable load_table(const std::string& path) {
+cal::CalibrationTable load_table(const std::string& given_path) {
+  // "launch/../build-run/x.exr" (a launch file's $(dirname)) reads better as "build-run/x.exr".
+  const std::string path = fs::path(given_path).lexically_normal().string();
   if (!fs::exists(path)) {
     throw ConfigError("calibration: parameter table: calibration table '" + path +
                       "' does not exist; record it with `tofpipe calibrate --scene <the sim's "
