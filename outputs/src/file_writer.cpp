@@ -103,6 +103,7 @@ FrameFileWriter::FrameFileWriter(FileWriterOptions options, FileWriterEvent on_e
       full_(options_.queue_depth) {
   prepare_out_dir(options_.out_dir);
   buffers_.reserve(options_.queue_depth);
+  spare_.reserve(options_.queue_depth);
   for (std::size_t i = 0; i < options_.queue_depth; ++i) {
     buffers_.push_back(std::make_unique<OutputFrame>());
     free_.push(static_cast<std::uint32_t>(i));
@@ -136,7 +137,12 @@ bool FrameFileWriter::next_range_selected() const noexcept {
 
 OutputFrame* FrameFileWriter::acquire() noexcept {
   std::uint32_t index = 0;
-  if (!free_.pop(index)) return nullptr;
+  if (!spare_.empty()) {
+    index = spare_.back();
+    spare_.pop_back();
+  } else if (!free_.pop(index)) {
+    return nullptr;
+  }
   OutputFrame* frame = buffers_[index].get();
   frame->clear();
   return frame;
@@ -158,7 +164,9 @@ void FrameFileWriter::submit(OutputFrame* frame) noexcept {
 
 void FrameFileWriter::release(OutputFrame* frame) noexcept {
   frame->clear();
-  free_.push(index_of(frame));
+  // Not free_: the writer thread is that ring's only producer. Capacity is reserved for every
+  // buffer, so this never allocates.
+  spare_.push_back(index_of(frame));
 }
 
 void FrameFileWriter::offer_range(const msgs::RangeFrame& frame) noexcept {

@@ -206,6 +206,34 @@ TEST(FrameFileWriter, DropsAndCountsWhenEveryBufferIsBusy) {
   EXPECT_GE(c.frames_written, 1U);
 }
 
+TEST(FrameFileWriter, RejectedFramesGiveTheirBufferBackWhileTheWriterRuns) {
+  // Rejected frames return their buffer on the receive side while the writer thread returns the
+  // buffers it wrote: no buffer is lost or handed out twice, every good frame is accounted for.
+  const fs::path dir = temp_dir("writer_recycle");
+  FileWriterOptions o = options_for(dir, "exr", 1);
+  o.queue_depth = 2;
+  FrameFileWriter writer(o);
+  auto good = make_range(64, 48, 0, 1);
+  auto bad = make_range(4, 4, 0, 1);
+  bad->height = 0;
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    bad->header.sequence = 1000 + k;
+    writer.offer_range(*bad);
+    good->header.sequence = k;
+    writer.offer_range(*good);
+  }
+  writer.flush();
+  const FileWriterCounters c = writer.counters();
+  EXPECT_EQ(c.frames_selected, 80U);
+  EXPECT_EQ(c.rejected + c.dropped_queue_full + c.frames_written, 80U);
+  EXPECT_EQ(c.frames_written + c.dropped_queue_full, 40U + (40U - c.rejected));
+  EXPECT_GE(c.frames_written, 2U);
+  EXPECT_GE(c.rejected, 1U);  // the first bad frame finds a free buffer
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, c.frames_written);
+}
+
 TEST(FrameFileWriter, BadOutDirIsAClearError) {
   const fs::path dir = temp_dir("writer_bad_dir");
   fs::create_directories(dir);

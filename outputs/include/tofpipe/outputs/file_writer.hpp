@@ -117,8 +117,11 @@ class FrameFileWriter {
   FileWriterOptions options_;
   FileWriterEvent on_event_;
   std::vector<std::unique_ptr<OutputFrame>> buffers_;
-  IndexRing free_;
-  IndexRing full_;
+  IndexRing free_;  // writer thread → receive thread (buffers written)
+  IndexRing full_;  // receive thread → writer thread (buffers to write)
+  // Receive thread only: buffers it acquired and gave back unused (each ring keeps one producer
+  // and one consumer); reserved for every buffer, so push_back never allocates.
+  std::vector<std::uint32_t> spare_;
   OutputFrame* pending_ = nullptr;  // receive thread only
 
   // receive-thread counters (atomics: counters() reads them from any thread)
