@@ -138,7 +138,7 @@ transport::RoudiProcess* SimNode::roudi_ = nullptr;
   auto raw_sub = transport::Subscriber<msgs::RawFrame>::create("/tofpipe/" + camera + "/raw",
                                                                {.queue_capacity = 4});
   auto truth_sub = transport::Subscriber<msgs::GroundTruth>::create(
-      "/tofpipe/" + camera + "/ground_truth", {.queue_capacity = 4});
+      "/tofpipe/" + camera + "/ground_truth", {.queue_capacity = 2});
   if (!raw_sub || !truth_sub) {
     std::fprintf(out, "subscribe failed\n");
     std::fclose(out);
@@ -244,7 +244,9 @@ TEST_F(SimNode, PublishesPlausibleDeterministicFramesAndGroundTruth) {
   int status = 0;
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   EXPECT_EQ(run.exit_code, runtime::kExitOk) << run.output;
-  EXPECT_NE(run.output.find("published 30 frames: done"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("published 30 frames (0 dropped for lack of loans): done"),
+            std::string::npos)
+      << run.output;
 
   // The frames this process computes for seed 11 (the node's seed parameter).
   sim::Scene scene = sim::load_scene(scene_path_);

@@ -235,6 +235,7 @@ int run(Node& node) {
   std::vector<bool> slot_plan_due(n, false);
   std::unique_ptr<tofpipe::msgs::CapturePlan> latest_plan;
   std::uint64_t published = 0;
+  std::uint64_t dropped = 0;     // frames lost to loan failures (the pool is exhausted)
   std::uint64_t next_index = 0;  // the next frame index to hand to a worker
   tofpipe::nodes::FrameWorkers workers(n);
 
@@ -250,7 +251,8 @@ int run(Node& node) {
     if (!raw || !truth) {
       node.set_message(std::string("loan failed: ") + std::string(tofpipe::transport::to_string(
                                                           !raw ? raw.code() : truth.code())));
-      return;  // this frame is dropped: a sequence gap downstream
+      ++dropped;  // this frame is dropped: a sequence gap downstream
+      return;
     }
     raw_loans[w].emplace(std::move(raw.value()));
     truth_loans[w].emplace(std::move(truth.value()));
@@ -285,6 +287,11 @@ int run(Node& node) {
     std::string error;
     if (!workers.wait(w, error)) {
       assign(w);  // it had no loan last time: try again
+      if (frames != 0 && published + dropped >= frames) {
+        node.log().info("published {} frames ({} dropped for lack of loans): done", published,
+                        dropped);
+        tofpipe::runtime::request_shutdown();
+      }
       return;
     }
     if (!error.empty()) {
@@ -297,12 +304,12 @@ int run(Node& node) {
     raw_loans[w].reset();
     truth_loans[w].reset();
     ++published;
-    if (frames != 0 && published >= frames) {
-      node.log().info("published {} frames: done", published);
-      tofpipe::runtime::request_shutdown();
-      return;
-    }
     assign(w);
+    if (frames != 0 && published + dropped >= frames) {
+      node.log().info("published {} frames ({} dropped for lack of loans): done", published,
+                      dropped);
+      tofpipe::runtime::request_shutdown();
+    }
   };
   if (realtime) return node.spin_at(rate_hz, tick);
   node.set_running();
