@@ -3,12 +3,14 @@
 //
 //   tofpipe launch launch/sim_raw.yaml scene:=sim/scenes/corner.yaml rate:=30 seed:=7
 //
-// Setup: load and validate the scene (a bad file: its error, exit 2), pick the camera, build the
-// Simulator, advertise /tofpipe/<camera>/raw and /tofpipe/<camera>/ground_truth, subscribe to the
-// CapturePlan topic, pre-render (a progress bar on stderr; NodeStatus keeps going meanwhile).
-// Run: one frame per tick at `rate` (or as fast as possible), loaned, written in place, published.
-// A plan from the topic is checked against the scene and applied between frames, or logged and
-// ignored. Deterministic: frame i's noise depends only on (seed, camera, i).
+// Setup: load and validate the scene (a bad file: its error, exit 2), apply the launch file's plan
+// parameters, build one Simulator per worker, advertise /tofpipe/<camera>/raw and
+// /tofpipe/<camera>/ground_truth, subscribe to the CapturePlan topic, pre-render once (a progress
+// bar on stderr; NodeStatus keeps going meanwhile; the other workers reuse the render).
+// Run: worker w fills frames w, w + N, ... into loans (frame_workers.hpp); each tick at `rate`
+// (or as fast as possible) publishes the next frame in order, stamped at publish. A plan from the
+// topic is checked against the scene and applied from the next frame handed out, or logged and
+// ignored. Deterministic: frame i is a function of (seed, plan, i) only, whatever the workers.
 #include <algorithm>
 #include <atomic>
 #include <cctype>
