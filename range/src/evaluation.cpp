@@ -190,9 +190,9 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
   result.base_frequency_hz = f;
 
   // Scene and multipath pixels (static truth; the first frame's).
-  const msgs::GroundTruth& gt = *truths.front();
   std::vector<std::uint8_t> scene_pixel(n), multipath(n);
   for (std::size_t p = 0; p < n; ++p) {
+    const msgs::GroundTruth& gt = *truths.front();
     scene_pixel[p] = gt.return_count[p] > 0 && gt.range_m[p] > 0 && gt.direct[p] > 0;
     multipath[p] = scene_pixel[p] && gt.indirect[p] > options.multipath_ratio * gt.direct[p];
     result.scene_pixels += scene_pixel[p];
@@ -227,6 +227,7 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     double sum2 = 0;
     std::uint64_t count = 0;
     const auto& mf = *moments.front();
+    const msgs::GroundTruth& gt = *truths.front();  // (the noise frame may have been dropped)
     for (std::size_t p = 0; p < n; ++p) {
       if (!scene_pixel[p] || gt.return_count[p] != 1 || multipath[p]) continue;
       const double phase = core::kTwoPi * f * 2.0 * gt.range_m[p] / core::kSpeedOfLight;
