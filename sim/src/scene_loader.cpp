@@ -413,8 +413,8 @@ SensorSpec parse_sensor(const Context& context, const YAML::Node& node, const st
       {"light_waveform", "sensor_waveform", "electrons_per_unit_per_s", "ambient_electrons_per_s",
        "full_well_electrons", "conversion_gain_e_per_dn", "read_noise_electrons", "black_level_dn",
        "adc_bits", "shot_noise", "fpn_phase_rad", "fpn_amplitude", "fpn_correlation_px",
-       "thermal_drift_rad_per_s", "thermal_drift_tau_s", "outlier_probability",
-       "clock_offset_ppm"});
+       "thermal_drift_rad_per_s", "thermal_drift_tau_s", "outlier_probability", "clock_offset_ppm",
+       "fpn_seed"});
   SensorSpec s;
   if (map.has("light_waveform"))
     s.light_waveform =
@@ -437,6 +437,9 @@ SensorSpec parse_sensor(const Context& context, const YAML::Node& node, const st
   s.thermal_drift_tau_s = map.number("thermal_drift_tau_s", s.thermal_drift_tau_s);
   s.outlier_probability = map.number("outlier_probability", s.outlier_probability);
   s.clock_offset_ppm = map.number("clock_offset_ppm", s.clock_offset_ppm);
+  s.fpn_seed =
+      static_cast<std::uint64_t>(map.integer("fpn_seed", static_cast<std::int64_t>(s.fpn_seed), 0,
+                                             std::numeric_limits<std::int64_t>::max()));
   return s;
 }
 

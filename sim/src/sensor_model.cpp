@@ -48,6 +48,9 @@ constexpr double kMaxWeight = 1e12;  ///< largest |weight| of a return or bin [a
 constexpr double kFuseReadNoiseAbove = 1.0;
 // Stream tags of the random keys (so FPN, glitches and noise never share a sequence).
 constexpr std::uint64_t kStreamGain = 1, kStreamDelay = 2, kStreamGlitch = 3, kStreamNoise = 4;
+/// Device key of a camera without fpn_seed: this constant xor its sensor_id (a nonzero constant
+/// so that sensor_id 0 does not collide with fpn_seed values near 0).
+constexpr std::uint64_t kDeviceKeyFromSensorId = 0x9e3779b97f4a7c15ull;
 // Synchronisation glitch: phase slip magnitude at the base frequency [rad].
 constexpr double kGlitchMinRad = 0.3, kGlitchMaxRad = 3.0;
 
@@ -239,6 +242,45 @@ struct SensorModel::Impl {
   std::vector<float> dc;                    // [e], quads × pixels
   std::vector<std::complex<float>> fields;  // field × pixels
   bool prepared = false;
+
+  // ---- incremental precompute (fields of the previous precompute that stay valid) ----
+  /// The start-independent part of one field family (FieldKey less the start): per pixel
+  ///   A(p) = g_p·e^{i hS 2π f_S' d_p}·Γ_hS(Δ0)·(Σ_static returns H_r(ν) + H_binned(ν)),
+  /// which depends only on the key, the fixed pattern and the pixel's static returns and bins,
+  /// never on start times (those enter the coefficients κ and the moving returns' rotation).
+  struct StaticField {
+    FieldKey key;                                 // moving_start_s = 0, moving = false
+    std::vector<std::complex<double>> per_pixel;  // A(p)
+    /// This precompute's moving returns of the key's light, pixel ascending: per return the
+    /// start-independent g_p·e^{i hS 2π f_S' d_p}·H_r(ν)·Γ_hS(Δ_r) and its Doppler shift [Hz]
+    /// (a field at start t0 adds Σ term·e^{i2π doppler (t0 − t_first)} to A(p)).
+    struct MovingTerm {
+      std::size_t pixel;
+      double doppler_hz;
+      std::complex<double> term;
+    };
+    std::vector<MovingTerm> moving;
+  };
+  bool incremental = true;
+  std::vector<StaticField> static_fields;  // of the previous precompute
+  /// The previous precompute's transient (static returns and bins decide which A(p) are reusable).
+  std::vector<PathReturn> previous_returns;
+  std::vector<std::uint32_t> previous_return_begin;
+  std::vector<float> previous_bins;
+  std::vector<std::uint8_t> previous_bin_lights;
+  double previous_bin_start_m = 0, previous_bin_width_m = 0;
+  std::uint32_t previous_bin_count = 0;
+  std::size_t last_recomputed_pixels = 0;  // static-part pixel evaluations of the last precompute
+
+  void reusable_pixels(const TransientImage& image, std::vector<std::uint8_t>& reusable) const;
+  std::complex<double> static_value(const FieldKey& key, const TransientImage& image, std::size_t p,
+                                    std::complex<double> static_factor) const noexcept;
+  const StaticField& static_part(const FieldKey& key, const TransientImage& image,
+                                 const detail::PhaseSchemeTable& table, double beat_hz,
+                                 double exposure, const std::vector<std::uint8_t>& reusable,
+                                 std::vector<StaticField>& previous,
+                                 std::vector<StaticField>& fresh);
+
   std::unique_ptr<SensorRowPool> pool;  // extra threads (set_thread_count); null = the caller alone
 
   std::uint32_t expose_rows(const SensorExposeJob& job, std::uint32_t row_begin_index,
@@ -457,10 +499,14 @@ SensorModel::SensorModel(const Scene& scene, std::uint32_t camera) : impl_(new I
   m.sensor_c = detail::waveform_coefficients(m.spec.sensor_waveform);
   m.max_dn = std::uint16_t((1u << m.spec.adc_bits) - 1u);
 
+  // The fixed pattern belongs to the device: keyed by fpn_seed (or the sensor_id), never by the
+  // noise seed or the camera's index in this scene.
+  const std::uint64_t device_key =
+      m.spec.fpn_seed != 0 ? m.spec.fpn_seed : (kDeviceKeyFromSensorId ^ cam.sensor_id);
   const auto g = smooth_unit_field(m.width, m.height, m.spec.fpn_correlation_px,
-                                   detail::hash_key({m.seed, camera, kStreamGain}));
+                                   detail::hash_key({device_key, kStreamGain}));
   const auto d = smooth_unit_field(m.width, m.height, m.spec.fpn_correlation_px,
-                                   detail::hash_key({m.seed, camera, kStreamDelay}));
+                                   detail::hash_key({device_key, kStreamDelay}));
   m.gain.resize(m.pixels);
   m.delay_s.resize(m.pixels);
   const double delay_rms = m.spec.fpn_phase_rad / (kTwoPi * m.base_frequency_hz);
@@ -501,7 +547,116 @@ std::complex<double> binned_characteristic(const TransientImage& image, std::siz
   return sum;
 }
 
+bool same_return(const PathReturn& a, const PathReturn& b) noexcept {
+  return a.path_length_m == b.path_length_m && a.weight == b.weight &&
+         a.path_rate_mps == b.path_rate_mps && a.sigma_m == b.sigma_m && a.decay_m == b.decay_m &&
+         a.light == b.light && a.kind == b.kind;
+}
+
+/// reusable[p] = 1 where pixel p's static returns and bins equal those of the previous
+/// precompute (so every A(p) of an unchanged key can be kept).
 }  // namespace
+
+void SensorModel::Impl::reusable_pixels(const TransientImage& image,
+                                        std::vector<std::uint8_t>& reusable) const {
+  const Impl& m = *this;
+  const bool same_bins_layout =
+      image.bin_count == m.previous_bin_count && image.bin_lights == m.previous_bin_lights &&
+      image.bin_start_m == m.previous_bin_start_m && image.bin_width_m == m.previous_bin_width_m &&
+      image.bins.size() == m.previous_bins.size();
+  if (!same_bins_layout || m.previous_return_begin.size() != m.pixels + 1) return;
+  for (std::size_t p = 0; p < m.pixels; ++p) {
+    std::uint32_t a = image.return_begin[p], b = m.previous_return_begin[p];
+    const std::uint32_t a_end = image.return_begin[p + 1], b_end = m.previous_return_begin[p + 1];
+    bool same = true;
+    while (same) {  // the static returns, in order
+      while (a < a_end && image.returns[a].path_rate_mps != 0.0f) ++a;
+      while (b < b_end && m.previous_returns[b].path_rate_mps != 0.0f) ++b;
+      if (a == a_end || b == b_end) {
+        same = a == a_end && b == b_end;
+        break;
+      }
+      same = same_return(image.returns[a++], m.previous_returns[b++]);
+    }
+    for (std::size_t c = 0; same && c < image.bin_lights.size(); ++c) {
+      const std::size_t first = (c * m.pixels + p) * image.bin_count;
+      same = std::equal(image.bins.begin() + first, image.bins.begin() + first + image.bin_count,
+                        m.previous_bins.begin() + first);
+    }
+    reusable[p] = same ? 1 : 0;
+  }
+}
+
+/// A(p) of pixel p (SensorModel::Impl::StaticField).
+std::complex<double> SensorModel::Impl::static_value(
+    const FieldKey& key, const TransientImage& image, std::size_t p,
+    std::complex<double> static_factor) const noexcept {
+  const Impl& m = *this;
+  const double nu = key.light_harmonic * key.light_hz;
+  std::complex<double> h = binned_characteristic(image, p, key.light, nu);
+  for (std::uint32_t r = image.return_begin[p]; r < image.return_begin[p + 1]; ++r) {
+    const PathReturn& ret = image.returns[r];
+    if (ret.light == key.light && ret.path_rate_mps == 0.0f) h += characteristic(ret, nu);
+  }
+  const double fpn_phase = kTwoPi * key.sensor_harmonic * key.sensor_hz * double(m.delay_s[p]);
+  return double(m.gain[p]) * std::polar(1.0, fpn_phase) * (h * static_factor);
+}
+
+/// The static part of `key` for this precompute: taken from `fresh` if another quad already
+/// made it, else built from the previous precompute's entry (recomputing only pixels that are
+/// not `reusable`) or from scratch, and appended to `fresh`.
+const SensorModel::Impl::StaticField& SensorModel::Impl::static_part(
+    const FieldKey& key, const TransientImage& image, const detail::PhaseSchemeTable& table,
+    double beat_hz, double exposure, const std::vector<std::uint8_t>& reusable,
+    std::vector<StaticField>& previous, std::vector<StaticField>& fresh) {
+  Impl& m = *this;
+  for (const auto& f : fresh)
+    if (f.key == key) return f;
+  const std::complex<double> static_factor =
+      detail::beat_scheme_factor(table, key.sensor_harmonic, beat_hz, exposure);
+  auto old = std::find_if(previous.begin(), previous.end(),
+                          [&](const SensorModel::Impl::StaticField& f) { return f.key == key; });
+  if (old != previous.end()) {
+    fresh.push_back(std::move(*old));
+    previous.erase(old);
+    auto& a = fresh.back().per_pixel;
+    for (std::size_t p = 0; p < m.pixels; ++p)
+      if (!reusable[p]) {
+        a[p] = static_value(key, image, p, static_factor);
+        ++m.last_recomputed_pixels;
+      }
+  } else {
+    fresh.push_back({key, std::vector<std::complex<double>>(m.pixels), {}});
+    auto& a = fresh.back().per_pixel;
+    for (std::size_t p = 0; p < m.pixels; ++p) a[p] = static_value(key, image, p, static_factor);
+    m.last_recomputed_pixels += m.pixels;
+  }
+  // Moving returns change every frame: always evaluated (their exposure factor once per key,
+  // not once per quad start).
+  auto& moving = fresh.back().moving;
+  moving.clear();
+  const double nu = key.light_harmonic * key.light_hz;
+  for (std::size_t p = 0; p < m.pixels; ++p) {
+    std::complex<double> fpn{};
+    bool fpn_ready = false;
+    for (std::uint32_t r = image.return_begin[p]; r < image.return_begin[p + 1]; ++r) {
+      const PathReturn& ret = image.returns[r];
+      if (ret.light != key.light || ret.path_rate_mps == 0.0f) continue;
+      if (!fpn_ready) {
+        fpn = double(m.gain[p]) *
+              std::polar(1.0, kTwoPi * key.sensor_harmonic * key.sensor_hz * double(m.delay_s[p]));
+        fpn_ready = true;
+      }
+      const double doppler = nu * double(ret.path_rate_mps) / core::kSpeedOfLight;
+      const double beat = beat_hz + doppler;  // Δ_r: received frequency f_L'(1 − L'/c)
+      moving.push_back(
+          {p, doppler,
+           fpn * (characteristic(ret, nu) *
+                  detail::beat_scheme_factor(table, key.sensor_harmonic, beat, exposure))});
+    }
+  }
+  return fresh.back();
+}
 
 void SensorModel::precompute(const TransientImage& image, std::span<const QuadDrive> quad_drives) {
   Impl& m = *impl_;
@@ -524,11 +679,13 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
   for (const PathReturn& r : image.returns) {
     require(r.light < m.light_count, "transient.returns[].light", "an index into lights (< 8)",
             int(r.light));
-    require(std::isfinite(r.path_length_m) && std::isfinite(r.path_rate_mps) &&
-                std::isfinite(r.sigma_m) && std::isfinite(r.decay_m),
-            "transient.returns[].path_length_m/path_rate_mps/sigma_m/decay_m", "finite",
-            std::to_string(r.path_length_m) + "/" + std::to_string(r.path_rate_mps) + "/" +
-                std::to_string(r.sigma_m) + "/" + std::to_string(r.decay_m));
+    // (the message is built only on failure: four to_string per return were a tenth of a
+    // moving frame)
+    if (!(std::isfinite(r.path_length_m) && std::isfinite(r.path_rate_mps) &&
+          std::isfinite(r.sigma_m) && std::isfinite(r.decay_m)))
+      fail("transient.returns[].path_length_m/path_rate_mps/sigma_m/decay_m", "finite",
+           std::to_string(r.path_length_m) + "/" + std::to_string(r.path_rate_mps) + "/" +
+               std::to_string(r.sigma_m) + "/" + std::to_string(r.decay_m));
     // (|w| ≤ 1e12 a.u. is ~1e13 times any full well at default gains; keeps float fields finite)
     require(std::isfinite(r.weight) && std::fabs(r.weight) <= kMaxWeight,
             "transient.returns[].weight", "finite with |w| <= 1e12", r.weight);
@@ -551,12 +708,32 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
   m.quads.assign(nq, {});
   m.components.clear();
   std::vector<FieldKey> keys;
-  std::vector<std::vector<std::complex<double>>> exact_fields;
+  // Field f = static part A (static_parts[f] indexes `fresh`) + sparse corrections of the
+  // pixels with moving returns (pixel ascending): no dense copy per field.
+  struct Correction {
+    std::size_t pixel;
+    std::complex<double> value;
+  };
+  std::vector<std::size_t> static_parts;
+  std::vector<std::vector<Correction>> corrections;
   m.mean.assign(nq * m.pixels, 0.0);
   m.dc.assign(nq * m.pixels, 0.0f);
   std::vector<ComponentPlan> plan;
   std::array<double, kMaxLights> dc_coefficient{};
   std::vector<std::complex<double>> dc_light(m.pixels);  // H_l(0) per pixel, reused
+
+  // Which pixels' static parts of the previous precompute stay valid: same static returns (in
+  // order, every member) and same bins. Start times and moving returns do not enter A(p).
+  std::vector<Impl::StaticField> previous;
+  previous.swap(m.static_fields);
+  std::vector<std::uint8_t> reusable(m.pixels, 0);
+  if (m.incremental && !previous.empty())
+    m.reusable_pixels(image, reusable);
+  else
+    previous.clear();
+  std::vector<Impl::StaticField> fresh;
+  fresh.reserve(64);
+  m.last_recomputed_pixels = 0;
 
   // H_l(0) per light and pixel once (all quads share it).
   std::vector<std::vector<double>> zeroth(m.light_count);
@@ -611,47 +788,61 @@ void SensorModel::precompute(const TransientImage& image, std::span<const QuadDr
       std::size_t field = 0;
       while (field < keys.size() && !(keys[field] == key)) ++field;
       if (field == keys.size()) {
-        // X(p) = g_p·e^{i hS 2π f_S' d_p}·Σ_returns H_r(hL f_L')·Γ_hS(Δ_r)·e^{i2π(Δ_r − Δ0)(t0 −
-        // t_r)}
+        // X(p) = A(p) + g_p·e^{i hS 2π f_S' d_p}·Σ_moving returns H_r(hL f_L')·Γ_hS(Δ_r)·
+        //        e^{i2π(Δ_r − Δ0)(t0 − t_first)}   (A: the static part, StaticField)
         keys.push_back(key);
-        exact_fields.emplace_back(m.pixels);
-        auto& x = exact_fields.back();
-        const double nu = c.light_harmonic * c.light_hz;
-        const std::complex<double> static_factor =
-            detail::beat_scheme_factor(table, c.sensor_harmonic, c.beat_hz, exposure);
-        for (std::size_t p = 0; p < m.pixels; ++p) {
-          std::complex<double> h;
-          if (!mv) {
-            h = characteristic(image, p, c.light, nu) * static_factor;
-          } else {
-            h = binned_characteristic(image, p, c.light, nu) * static_factor;
-            for (std::uint32_t r = image.return_begin[p]; r < image.return_begin[p + 1]; ++r) {
-              const PathReturn& ret = image.returns[r];
-              if (ret.light != c.light) continue;
-              const double doppler = nu * double(ret.path_rate_mps) / core::kSpeedOfLight;
-              const double beat = c.beat_hz + doppler;  // Δ_r: received frequency f_L'(1 − L'/c)
-              const std::complex<double> g =
-                  detail::beat_scheme_factor(table, c.sensor_harmonic, beat, exposure) *
-                  std::polar(1.0, kTwoPi * doppler * (q.start_s - first_start_s));
-              h += characteristic(ret, nu) * g;
-            }
+        FieldKey base = key;
+        base.moving_start_s = 0;
+        base.moving = false;
+        const Impl::StaticField& part =
+            m.static_part(base, image, table, c.beat_hz, exposure, reusable, previous, fresh);
+        static_parts.push_back(std::size_t(&part - fresh.data()));
+        corrections.emplace_back();
+        if (mv) {
+          auto& moving_terms = corrections.back();
+          const double carried_s = q.start_s - first_start_s;
+          for (auto t = part.moving.begin(); t != part.moving.end();) {
+            const std::size_t p = t->pixel;
+            std::complex<double> x = part.per_pixel[p];
+            for (; t != part.moving.end() && t->pixel == p; ++t)
+              x += t->term * std::polar(1.0, kTwoPi * t->doppler_hz * carried_s);
+            moving_terms.push_back({p, x});
           }
-          const double fpn_phase = kTwoPi * c.sensor_harmonic * c.sensor_hz * double(m.delay_s[p]);
-          x[p] = double(m.gain[p]) * std::polar(1.0, fpn_phase) * h;
         }
       }
-      const auto& x = exact_fields[field];
-      for (std::size_t p = 0; p < m.pixels; ++p)
-        mean[p] += c.coefficient.real() * x[p].real() - c.coefficient.imag() * x[p].imag();
+      {
+        const auto& a = fresh[static_parts[field]].per_pixel;
+        const auto& moving_terms = corrections[field];
+        auto next = moving_terms.begin();
+        for (std::size_t p = 0; p < m.pixels; ++p) {
+          std::complex<double> x = a[p];
+          if (next != moving_terms.end() && next->pixel == p) x = (next++)->value;
+          mean[p] += c.coefficient.real() * x.real() - c.coefficient.imag() * x.imag();
+        }
+      }
       m.components.push_back(
           {std::uint32_t(field), c.sensor_harmonic, c.sensor_hz, c.rotation_hz, c.coefficient});
     }
   }
-  m.mean_f.assign(m.mean.begin(), m.mean.end());
   m.fields.resize(keys.size() * m.pixels);
-  for (std::size_t f = 0; f < keys.size(); ++f)
-    for (std::size_t p = 0; p < m.pixels; ++p)
-      m.fields[f * m.pixels + p] = std::complex<float>(exact_fields[f][p]);
+  for (std::size_t f = 0; f < keys.size(); ++f) {
+    const auto& a = fresh[static_parts[f]].per_pixel;
+    std::complex<float>* out = m.fields.data() + f * m.pixels;
+    for (std::size_t p = 0; p < m.pixels; ++p) out[p] = std::complex<float>(a[p]);
+    for (const Correction& d : corrections[f]) out[d.pixel] = std::complex<float>(d.value);
+  }
+  m.static_fields.clear();
+  if (m.incremental) {
+    m.static_fields = std::move(fresh);
+    m.previous_returns = image.returns;
+    m.previous_return_begin = image.return_begin;
+    m.previous_bins = image.bins;
+    m.previous_bin_lights = image.bin_lights;
+    m.previous_bin_start_m = image.bin_start_m;
+    m.previous_bin_width_m = image.bin_width_m;
+    m.previous_bin_count = image.bin_count;
+  }
+  m.mean_f.assign(m.mean.begin(), m.mean.end());
   m.prepared = true;
 }
 
@@ -849,6 +1040,26 @@ double SensorModel::zeroth_moment_gain(std::span<const QuadDrive> quads) const n
     return (unit_electrons(*constant) - unit_electrons(*off)) / m.spec.conversion_gain_e_per_dn;
   const double first = four_bucket_gain(1);  // ZerothMoment::estimated: the b_1 quads' scale
   return first >= 0 ? first : 0.0;
+}
+
+void SensorModel::set_incremental_precompute(bool enabled) {
+  Impl& m = *impl_;
+  m.incremental = enabled;
+  if (!enabled) {
+    m.static_fields = {};
+    m.previous_returns = {};
+    m.previous_return_begin = {};
+    m.previous_bins = {};
+    m.previous_bin_lights = {};
+  }
+}
+
+bool SensorModel::incremental_precompute() const noexcept {
+  return impl_->incremental;
+}
+
+std::size_t SensorModel::last_precompute_pixel_evaluations() const noexcept {
+  return impl_->last_recomputed_pixels;
 }
 
 void SensorModel::set_thread_count(unsigned threads) {

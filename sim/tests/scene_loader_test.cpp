@@ -155,8 +155,9 @@ objects:
   EXPECT_EQ(cam.width, 320u);
   EXPECT_EQ(cam.height, 240u);
   EXPECT_EQ(cam.capture.base_frequency_hz, 20e6);
-  EXPECT_EQ(cam.capture.order, 4u);
+  EXPECT_EQ(cam.capture.order, 3u);  // 3 × 23 MHz = 69 MHz ≤ light_max_hz 80 MHz (OPT8241)
   EXPECT_EQ(cam.capture.phase_scheme, PhaseScheme::arccos);
+  EXPECT_EQ(cam.sensor.fpn_seed, 0u);
   EXPECT_EQ(cam.sensor.full_well_electrons, 20000.0);
   EXPECT_EQ(scene.render.max_bounces, 1u);
   EXPECT_EQ(scene.lights[0].device, 0);
@@ -195,6 +196,7 @@ cameras:
       thermal_drift_tau_s: 120
       outlier_probability: 0.07
       clock_offset_ppm: -2.5
+      fpn_seed: 9007199254740993
     capture:
       base_frequency_hz: 17.5e6
       order: 3
@@ -266,6 +268,7 @@ render: {max_bounces: 2, indirect_noise_target: 0.05, max_samples: 256, bin_widt
   EXPECT_EQ(a.sensor.thermal_drift_tau_s, 120);
   EXPECT_EQ(a.sensor.outlier_probability, 0.07);
   EXPECT_EQ(a.sensor.clock_offset_ppm, -2.5);
+  EXPECT_EQ(a.sensor.fpn_seed, 9007199254740993u);  // 2^53 + 1: read as an integer, not a double
   EXPECT_EQ(a.capture.base_frequency_hz, 17.5e6);
   EXPECT_EQ(a.capture.order, 3u);
   EXPECT_EQ(a.capture.exposure_s, 0.5e-3);
@@ -635,6 +638,9 @@ TEST(SceneLoader, BadSnippetsNameFileFieldAndValue) {
       {"negative read noise",
        replaced(kValid, "name: cam\n", "name: cam\n    sensor: {read_noise_electrons: -1}\n"),
        {"cameras[0].sensor.read_noise_electrons: must be >= 0 (value: -1)"}},
+      {"negative fpn seed",
+       replaced(kValid, "name: cam\n", "name: cam\n    sensor: {fpn_seed: -3}\n"),
+       {"cameras[0].sensor.fpn_seed: must be in 0..9223372036854775807"}},
       {"outlier probability 1.5",
        replaced(kValid, "name: cam\n", "name: cam\n    sensor: {outlier_probability: 1.5}\n"),
        {"cameras[0].sensor.outlier_probability: must be in [0, 1] (value: 1.5)"}},

@@ -10,9 +10,12 @@
 //   * fixed pattern, thermal drift, outlier takes (seed 000 Sec. 6); determinism; validation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <complex>
+#include <filesystem>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -20,6 +23,10 @@
 
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/doppler.hpp"
+#include "tofpipe/msgs/capture_plan.hpp"
+#include "tofpipe/sim/capture_plan.hpp"
+#include "tofpipe/sim/renderer.hpp"
+#include "tofpipe/sim/scene_loader.hpp"
 #include "tofpipe/sim/sensor_model.hpp"
 
 namespace tofpipe::sim {
@@ -507,7 +514,7 @@ TEST(SensorModelCalibrationTargets, FixedPatternHasRequestedRmsAndCorrelation) {
   std::array<double, 4> lags{1, 8, 16, 40}, mean_correlation{};
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     Scene seeded = scene;
-    seeded.render.seed = seed;
+    seeded.cameras[0].sensor.fpn_seed = seed;
     SensorModel m(seeded, 0);
     for (auto map : {m.fpn_delay_s(), m.fpn_gain()})
       for (std::size_t i = 0; i < lags.size(); ++i)
@@ -533,12 +540,68 @@ TEST(SensorModelCalibrationTargets, FixedPatternHasRequestedRmsAndCorrelation) {
     const cd expected = k * gain[p] * std::polar(1.0, 2 * kPi * f * (5.0 / kC + double(delay[p])));
     EXPECT_LT(relative_error(demodulate(model, 0, p), expected), 1e-9);
   }
-  // Different cameras / seeds draw different maps; the same ones the same map.
+  // Different devices (fpn_seed, else sensor_id) draw different maps; the same one the same map.
   SensorModel again(scene, 0);
   EXPECT_EQ(again.fpn_delay_s()[777], delay[777]);
-  scene.render.seed = 2;
-  SensorModel other(scene, 0);
+  Scene other_id = scene;
+  other_id.cameras[0].sensor_id = 1;
+  SensorModel other(other_id, 0);
   EXPECT_NE(other.fpn_delay_s()[777], delay[777]);
+}
+
+// The fixed pattern is the device's (SensorSpec::fpn_seed), not the noise seed's: a calibration
+// table recorded under one render.seed must match the same camera under another.
+TEST(SensorModelCalibrationTargets, FixedPatternFollowsFpnSeedNotNoiseSeed) {
+  Scene scene = ideal_scene(64, 48);
+  SensorSpec& s = scene.cameras[0].sensor;
+  s.fpn_phase_rad = 0.05;
+  s.fpn_amplitude = 0.03;
+  s.fpn_correlation_px = 4;
+  s.shot_noise = true;
+  s.read_noise_electrons = 6;
+  s.full_well_electrons = 1e6;
+  const double f = 23e6;
+  Scene reseeded = scene;
+  reseeded.render.seed = scene.render.seed + 41;
+  SensorModel a(scene, 0), b(reseeded, 0);
+  const auto equal_maps = [](const SensorModel& x, const SensorModel& y) {
+    return std::equal(x.fpn_gain().begin(), x.fpn_gain().end(), y.fpn_gain().begin(),
+                      y.fpn_gain().end()) &&
+           std::equal(x.fpn_delay_s().begin(), x.fpn_delay_s().end(), y.fpn_delay_s().begin(),
+                      y.fpn_delay_s().end());
+  };
+  EXPECT_TRUE(equal_maps(a, b));
+  // ... while the noise does follow render.seed.
+  const TransientImage image =
+      image_of(64, 48, std::vector<std::vector<PathReturn>>(64 * 48, std::vector{dirac(5.0, 1.0)}));
+  std::vector<QuadDrive> quads;
+  four_buckets(quads, quad(f, f, 0));
+  a.precompute(image, quads);
+  b.precompute(image, quads);
+  for (std::size_t p : {0u, 777u, 3071u})
+    EXPECT_EQ(a.expected_dn(0, p), b.expected_dn(0, p));  // same FPN: same means
+  std::vector<std::uint16_t> ia(4 * 64 * 48), ib(ia.size());
+  a.expose(0, quads, ia);
+  b.expose(0, quads, ib);
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < ia.size(); ++i) differing += ia[i] != ib[i] ? 1 : 0;
+  EXPECT_GT(differing, ia.size() / 2);  // σ ≈ 24 DN of shot noise: almost every pixel differs
+  // A different fpn_seed is a different device; an explicit fpn_seed replaces the sensor_id one.
+  Scene other_device = scene;
+  other_device.cameras[0].sensor.fpn_seed = 12345;
+  SensorModel c(other_device, 0);
+  EXPECT_FALSE(equal_maps(a, c));
+  EXPECT_NE(a.fpn_gain()[777], c.fpn_gain()[777]);
+  EXPECT_NE(a.fpn_delay_s()[777], c.fpn_delay_s()[777]);
+  other_device.cameras[0].sensor.fpn_seed = 12346;
+  SensorModel d(other_device, 0);
+  EXPECT_FALSE(equal_maps(c, d));
+  // Independent of the camera's index in the scene: the same device listed second.
+  Scene two = scene;
+  two.cameras.insert(two.cameras.begin(), scene.cameras[0]);
+  two.cameras[0].sensor_id = 7;
+  SensorModel second(two, 1);
+  EXPECT_TRUE(equal_maps(a, second));
 }
 
 // Thermal drift: delay(t) = (rate/(2π f))·τ·(1 − e^{−t/τ}) (docs), so the measured phase at the
@@ -680,6 +743,91 @@ TEST(SensorModelValidation, BadSensorSpecNamesFieldAndValue) {
   EXPECT_FALSE(info.valid);
   model.expose(0, quads, dn, &info);
   EXPECT_TRUE(info.valid);
+}
+
+// ---- incremental precompute --------------------------------------------------------------
+
+// A moving scene rendered at several times: the incremental precompute (reusing the static part
+// of every field where a pixel's static returns did not change) must give exactly what a full
+// precompute gives, for every quad and pixel, and the same noisy take; and it must really reuse
+// (fewer static-part evaluations after the first frame).
+void expect_incremental_equals_full(const std::string& scene_file, std::vector<double> times_s) {
+  Scene scene = load_scene(
+      (std::filesystem::path(TOFPIPE_SOURCE_DIR) / "sim" / "scenes" / scene_file).string());
+  scene.cameras[0].width = 80;  // (a quarter of 320×240 in each axis: fast, same geometry)
+  scene.cameras[0].height = 60;
+  Renderer renderer(scene, 0);
+  auto plan = std::make_unique<msgs::CapturePlan>();
+  make_default_plan(scene, *plan, 1);
+  SensorModel incremental(scene, 0), full(scene, 0);
+  full.set_incremental_precompute(false);
+  ASSERT_TRUE(incremental.incremental_precompute());
+  ASSERT_FALSE(full.incremental_precompute());
+  TransientImage image;
+  std::vector<QuadDrive> drives;
+  std::size_t moving_pixels_seen = 0;
+  for (std::size_t frame = 0; frame < times_s.size(); ++frame) {
+    renderer.render(times_s[frame], image);
+    for (std::size_t p = 0; p < image.pixel_count(); ++p)
+      for (std::uint32_t r = image.return_begin[p]; r < image.return_begin[p + 1]; ++r)
+        if (image.returns[r].path_rate_mps != 0.0f) {
+          ++moving_pixels_seen;
+          break;
+        }
+    quad_drives(scene, *plan, 0, 0, times_s[frame], drives);
+    incremental.precompute(image, drives);
+    full.precompute(image, drives);
+    if (frame > 0) {
+      EXPECT_LT(incremental.last_precompute_pixel_evaluations(),
+                full.last_precompute_pixel_evaluations() / 4)
+          << scene_file << " frame " << frame;
+    }
+    std::size_t mismatches = 0;
+    for (std::size_t q = 0; q < drives.size(); ++q)
+      for (std::size_t p = 0; p < image.pixel_count(); ++p)
+        mismatches += incremental.expected_dn(q, p) != full.expected_dn(q, p) ? 1 : 0;
+    EXPECT_EQ(mismatches, 0u) << scene_file << " frame " << frame;
+    std::vector<std::uint16_t> a(drives.size() * image.pixel_count()), b(a.size());
+    ExposureInfo ia, ib;
+    incremental.expose(frame, drives, a, &ia);
+    full.expose(frame, drives, b, &ib);
+    ASSERT_TRUE(ia.valid && ib.valid);
+    EXPECT_TRUE(a == b) << scene_file << " frame " << frame;
+    EXPECT_EQ(ia.saturated_pixels, ib.saturated_pixels);
+  }
+  EXPECT_GT(moving_pixels_seen, 0u) << scene_file << ": the test needs moving returns";
+}
+
+TEST(SensorModelIncremental, ProjectileFramesEqualFullPrecompute) {
+  // The 99 m/s pellet crosses the view around t = 0.039 s (y = −3.656 + 93.03 t).
+  expect_incremental_equals_full("projectile.yaml", {0.032, 0.036, 0.040, 0.044});
+}
+
+TEST(SensorModelIncremental, FanFramesEqualFullPrecompute) {
+  expect_incremental_equals_full("fan.yaml", {0.0, 1.0 / 30, 2.0 / 30});
+}
+
+TEST(SensorModelIncremental, ChangedDrivesRecomputeEverything) {
+  // A new key (another frequency) has no previous static part: a full evaluation, still equal.
+  Scene scene = ideal_scene(16, 8);
+  const TransientImage image =
+      image_of(16, 8, std::vector<std::vector<PathReturn>>(16 * 8, std::vector{dirac(5.0, 1.0)}));
+  SensorModel incremental(scene, 0), full(scene, 0);
+  full.set_incremental_precompute(false);
+  for (double f : {20e6, 20e6, 40e6}) {
+    std::vector<QuadDrive> quads;
+    four_buckets(quads, quad(f, f, 0));
+    incremental.precompute(image, quads);
+    full.precompute(image, quads);
+    for (std::size_t q = 0; q < 4; ++q)
+      for (std::size_t p = 0; p < 16 * 8; ++p)
+        ASSERT_EQ(incremental.expected_dn(q, p), full.expected_dn(q, p)) << f;
+  }
+  EXPECT_EQ(incremental.last_precompute_pixel_evaluations(), 16u * 8u);  // one key, all pixels
+  std::vector<QuadDrive> quads;
+  four_buckets(quads, quad(40e6, 40e6, 0));
+  incremental.precompute(image, quads);
+  EXPECT_EQ(incremental.last_precompute_pixel_evaluations(), 0u);  // nothing changed
 }
 
 }  // namespace

@@ -67,7 +67,7 @@ enum class ZerothMoment : std::uint8_t {
 /// The default capture a camera runs when no CapturePlan topic overrides it.
 struct CaptureSpec {
   double base_frequency_hz = 23e6;  ///< f, harmonic j is captured at j·f [Hz]
-  std::uint32_t order = 4;          ///< m, harmonics 1..m [1]
+  std::uint32_t order = 3;          ///< m, harmonics 1..m [1] (3 × 23 MHz ≤ light_max_hz)
   double exposure_s = 1e-3;         ///< per quad [s]
   double frame_rate_hz = 30.0;      ///< frames per second [Hz]
   PhaseScheme phase_scheme = PhaseScheme::arccos;
@@ -99,6 +99,10 @@ struct SensorSpec {
   double thermal_drift_tau_s = 300.0;     ///< warm-up time constant: drift saturates [s]
   double outlier_probability = 0.0;       ///< share of takes with a synchronisation glitch [1]
   double clock_offset_ppm = 0.0;          ///< this device's oscillator error [ppm] (beats)
+  /// Identity of the device's fixed pattern; 0 = derived from sensor_id. The FPN maps depend on
+  /// it alone (not on render.seed, which only drives noise), so a calibration table recorded
+  /// with one noise seed still matches the same device under another.
+  std::uint64_t fpn_seed = 0;
 };
 
 struct Intrinsics {

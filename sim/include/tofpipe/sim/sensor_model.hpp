@@ -74,7 +74,8 @@ std::array<std::complex<double>, 32> effective_correlation(const WaveformSpec& l
 class SensorModel {
  public:
   /// Validates the camera's SensorSpec (throws std::invalid_argument naming the field and
-  /// value) and draws its fixed-pattern maps from the scene seed.
+  /// value) and draws its fixed-pattern maps from the device (SensorSpec::fpn_seed, else the
+  /// camera's sensor_id), independent of the noise seed (render.seed).
   SensorModel(const Scene& scene, std::uint32_t camera);
   ~SensorModel();
   SensorModel(SensorModel&&) noexcept;
@@ -111,6 +112,17 @@ class SensorModel {
   /// The own light is the first Scene light whose device is this camera; 0 if none or no such
   /// quads. Not a hot path (allocates a little).
   double zeroth_moment_gain(std::span<const QuadDrive> quads) const noexcept;
+
+  /// Incremental precompute (default on): precompute() keeps the start-independent part of
+  /// every field (fixed pattern × static returns and bins) and, on the next call, re-evaluates it
+  /// only for pixels whose static returns or bins changed and for keys (frequencies, harmonics,
+  /// exposure, scheme) not seen last time; moving returns are always re-evaluated. The results are
+  /// bit-identical to a full precompute (off: every call starts from scratch, less memory).
+  void set_incremental_precompute(bool enabled);
+  bool incremental_precompute() const noexcept;
+  /// Static-part pixel evaluations (pixels × field families) the last precompute() made (tests,
+  /// benchmarks): 0 when nothing static changed.
+  std::size_t last_precompute_pixel_evaluations() const noexcept;
 
   /// Threads that expose() splits its rows over, the caller included (default 1: no pool).
   /// Creates the fixed worker pool here (allocates; not while expose() runs; 1..64, else throws
