@@ -1,13 +1,14 @@
 # Issue 5's pipeline on the simulator, one process per stage (docs/pipeline.md):
 #   sim → /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points
 #       → file_writer (EXR/PNG/point clouds under out_dir), monitor (fps, latency, drops, MAE)
-# Record the calibration table of the scene's camera once (same scene, same seed), then launch:
+# Record the calibration table of the scene's camera once (same scene and plan), then launch:
 #   build-run/bin/tofpipe calibrate --scene sim/scenes/mirror_wall.yaml \
 #       --out build-run/calibration/mirror_wall.exr
 #   tofpipe launch launch/sim.yaml --duration 20 --stats 1
 #   tofpipe launch launch/sim.yaml method:=mese takes:=4        (another method, averaging)
 #   tofpipe launch launch/sim.yaml table:= uncalibrated:=true   (no per-pixel calibration)
-# The sim draws its fixed pattern from its seed: record the table with --seed equal to seed:=.
+# The fixed pattern belongs to the device (sensor.fpn_seed / sensor_id), not to seed:=, so one
+# table serves every noise seed.
 args:
   scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (sim/scenes/*.yaml)"}
   camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}

@@ -2,12 +2,13 @@
 # and light side by side, diffuse multipath near the edge); otherwise launch/sim.yaml:
 #   sim → /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points
 #       → file_writer (EXR/PNG/point clouds under out_dir), monitor (fps, latency, drops, MAE)
-# Record the calibration table of the scene's camera once (same scene, same seed), then launch:
+# Record the calibration table of the scene's camera once (same scene and plan), then launch:
 #   build-run/bin/tofpipe calibrate --scene sim/scenes/corner_range.yaml \
 #       --out build-run/calibration/corner_range.exr
 #   tofpipe launch launch/sim_corner.yaml --duration 20 --stats 1
 #   tofpipe launch launch/sim_corner.yaml method:=naive         (the single-frequency baseline)
-# The sim draws its fixed pattern from its seed: record the table with --seed equal to seed:=.
+# The fixed pattern belongs to the device (sensor.fpn_seed / sensor_id), not to seed:=, so one
+# table serves every noise seed.
 args:
   scene: {default: sim/scenes/corner_range.yaml, description: "scene file (sim/scenes/*.yaml)"}
   camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}

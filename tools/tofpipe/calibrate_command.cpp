@@ -158,7 +158,8 @@ sim::Scene make_calibration_setup(const sim::Scene& target, std::uint32_t camera
   s.materials.clear();
   s.medium.reset();
   s.transient_cube.reset();
-  // The fixed pattern is drawn from the render seed (and the camera index): the target's.
+  // The fixed pattern follows the device (SensorSpec::fpn_seed, else sensor_id), both copied with
+  // the camera; the render seed only changes the noise of the takes.
   s.render.seed = target.render.seed;
   sim::validate_scene(s);
   return s;
@@ -193,14 +194,6 @@ int run_calibrate(const CalibrateOptions& options, std::ostream& out, std::ostre
     return usage(e.what());
   }
   const sim::CameraSpec& cam = setup.cameras[0];
-  if (camera != 0) {
-    // The sim draws the fixed pattern from (seed, camera index); the setup's camera must be
-    // index 0 (synthetic returns are seen by camera 0), so the pattern is not this camera's.
-    err << "tofpipe calibrate: warning: camera '" << cam.name << "' is camera " << camera
-        << " of its scene; the setup runs it as camera 0, whose fixed pattern differs in the "
-           "sim (it is seeded by seed and camera index)\n";
-  }
-
   // ---- N takes through the simulator ----
   std::vector<calibration::DemodulatedFrame> takes(options.takes);
   calibration::MomentDemodulator demodulator;

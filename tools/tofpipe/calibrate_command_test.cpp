@@ -75,8 +75,13 @@ TEST(CalibrationSetup, IsSeenByTheTargetCameraWithItsSensorPlanSizeAndSeed) {
                          in_target.fpn_delay_s().begin()));
   EXPECT_TRUE(std::equal(in_setup.fpn_gain().begin(), in_setup.fpn_gain().end(),
                          in_target.fpn_gain().begin()));
-  // ... and another seed another one (the control).
+  // The fixed pattern is the device's (SensorSpec::fpn_seed), not the noise seed's: another
+  // render.seed keeps it, another device another one (the control).
   target.render.seed = 78;
+  const sim::SensorModel reseeded(target, 0);
+  EXPECT_TRUE(std::equal(in_setup.fpn_delay_s().begin(), in_setup.fpn_delay_s().end(),
+                         reseeded.fpn_delay_s().begin()));
+  target.cameras.at(0).sensor.fpn_seed = 78;
   const sim::SensorModel other(target, 0);
   EXPECT_FALSE(std::equal(in_setup.fpn_delay_s().begin(), in_setup.fpn_delay_s().end(),
                           other.fpn_delay_s().begin()));
