@@ -27,8 +27,9 @@ int run(Node& node) {
   const double interval_s =
       node.declare<double>("interval_s", 1.0, "s", 0.1, 3600.0, "one statistics line per interval");
   const auto truth_ring = node.declare<std::uint64_t>(
-      "truth_ring", 8, "frames", 1, 64,
-      "recent ground truths kept to match range frames by capture stamp (~1.5 MB each)");
+      "truth_ring", 64, "frames", 1, 256,
+      "recent ground truths kept to match range frames by capture stamp (~1.8 MB each; 64 covers "
+      "2.1 s of pipeline latency at 30 fps)");
   const double multipath_ratio = node.declare<double>(
       "multipath_ratio", 0.05, "", 0.0, 1e6, "multipath pixel: true indirect / direct above this");
   if (camera.empty()) throw ConfigError("monitor: parameter camera: empty");
