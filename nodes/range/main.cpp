@@ -22,19 +22,13 @@
 #include "tofpipe/range/range_pipeline.hpp"
 #include "tofpipe/runtime/node.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using tofpipe::runtime::ConfigError;
 using tofpipe::runtime::Node;
-
-std::string resolve_scene_path(const std::string& path) {
-  if (fs::exists(path) || fs::path(path).is_absolute()) return path;
-  const fs::path in_tree = fs::path(TOFPIPE_SOURCE_DIR) / path;
-  if (fs::exists(in_tree)) return in_tree.string();
-  return path;
-}
 
 // Intrinsics from the scene's camera named `camera` (or its only camera), the sim's convention.
 struct SceneCamera {
@@ -44,7 +38,7 @@ struct SceneCamera {
 };
 
 SceneCamera scene_camera(const std::string& scene_param, const std::string& camera) {
-  const std::string path = resolve_scene_path(scene_param);
+  const std::string path = tofpipe::sim::resolve_source_path(scene_param, TOFPIPE_SOURCE_DIR);
   tofpipe::sim::Scene scene;
   try {
     scene = tofpipe::sim::load_scene(path);

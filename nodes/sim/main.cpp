@@ -33,6 +33,7 @@
 #include "tofpipe/sim/capture_plan.hpp"
 #include "tofpipe/sim/progress_bar.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 #include "tofpipe/sim/simulator.hpp"
 #include "tofpipe/transport/runtime.hpp"
 
@@ -42,31 +43,11 @@ namespace fs = std::filesystem;
 using tofpipe::runtime::ConfigError;
 using tofpipe::runtime::Node;
 
-/// The scene path as given if it exists from the working directory, else under the source tree
-/// (so the default works from any directory of a build), else as given (the loader says why).
-std::string resolve_scene_path(const std::string& path) {
-  if (fs::exists(path) || fs::path(path).is_absolute()) return path;
-  const fs::path in_tree = fs::path(TOFPIPE_SOURCE_DIR) / path;
-  if (fs::exists(in_tree)) return in_tree.string();
-  return path;
-}
-
 /// `camera` is an index ("0") or a camera name ("tof0").
-std::uint32_t find_camera(const tofpipe::sim::Scene& scene, const std::string& camera) {
-  const bool numeric = !camera.empty() && std::all_of(camera.begin(), camera.end(), [](char c) {
-    return std::isdigit(static_cast<unsigned char>(c)) != 0;
-  });
-  if (numeric) {
-    const unsigned long index = std::stoul(camera);
-    if (index < scene.cameras.size()) return static_cast<std::uint32_t>(index);
-  }
-  std::string names;
-  for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
-    if (scene.cameras[i].name == camera) return static_cast<std::uint32_t>(i);
-    names += (names.empty() ? "" : ", ") + std::to_string(i) + " = " + scene.cameras[i].name;
-  }
+std::uint32_t camera_index(const tofpipe::sim::Scene& scene, const std::string& camera) {
+  if (const auto index = tofpipe::sim::find_camera(scene, camera)) return *index;
   throw ConfigError("sim: parameter camera: no camera '" + camera + "' in scene '" + scene.name +
-                    "' (cameras: " + names + ")");
+                    "' (cameras: " + tofpipe::sim::camera_list(scene) + ")");
 }
 
 void check_topic_segment(const std::string& camera_name) {
@@ -119,7 +100,7 @@ int run(Node& node) {
       "phase_steps", 0, "", 0, 64, "plan: sub-exposures of the phase scheme (0 = the scene's)");
 
   // ---- setup: scene and simulator (before any topic: a bad scene exits 2 without RouDi) ----
-  const std::string scene_path = resolve_scene_path(scene_param);
+  const std::string scene_path = tofpipe::sim::resolve_source_path(scene_param, TOFPIPE_SOURCE_DIR);
   tofpipe::sim::Scene scene;
   try {
     scene = tofpipe::sim::load_scene(scene_path);
@@ -128,7 +109,7 @@ int run(Node& node) {
   }
   if (seed >= 0) scene.render.seed = static_cast<std::uint64_t>(seed);
   {
-    tofpipe::sim::CaptureSpec& capture = scene.cameras[find_camera(scene, camera_param)].capture;
+    tofpipe::sim::CaptureSpec& capture = scene.cameras[camera_index(scene, camera_param)].capture;
     if (base_frequency_hz > 0.0) capture.base_frequency_hz = base_frequency_hz;
     if (order >= 0) capture.order = static_cast<std::uint32_t>(order);
     if (exposure_s > 0.0) capture.exposure_s = exposure_s;
@@ -144,7 +125,7 @@ int run(Node& node) {
     if (phase_scheme == "arccos") capture.phase_scheme = tofpipe::sim::PhaseScheme::arccos;
     if (phase_steps > 0) capture.phase_steps = static_cast<std::uint32_t>(phase_steps);
   }
-  const std::uint32_t camera = find_camera(scene, camera_param);
+  const std::uint32_t camera = camera_index(scene, camera_param);
   const std::string camera_name = scene.cameras[camera].name;
   check_topic_segment(camera_name);
   // One Simulator per worker (frame_workers.hpp); each is deterministic, so N of them give the

@@ -522,31 +522,6 @@ SensorModel& SensorModel::operator=(SensorModel&&) noexcept = default;
 
 namespace {
 
-/// The binned continuous part of H(ν) of one pixel and light (transient.hpp file comment).
-std::complex<double> binned_characteristic(const TransientImage& image, std::size_t pixel,
-                                           std::uint32_t light, double frequency_hz) noexcept {
-  if (image.bin_count == 0) return 0;
-  const double kappa = kTwoPi * frequency_hz / core::kSpeedOfLight;
-  const double half = 0.5 * kappa * image.bin_width_m;
-  const double box = half == 0.0 ? 1.0 : std::sin(half) / half;
-  const std::complex<double> step = std::polar(1.0, kappa * image.bin_width_m);
-  const std::size_t pixels = image.pixel_count();
-  std::complex<double> sum = 0;
-  for (std::size_t c = 0; c < image.bin_lights.size(); ++c) {
-    if (image.bin_lights[c] != light) continue;
-    const float* bins = image.bins.data() + (c * pixels + pixel) * image.bin_count;
-    std::complex<double> rotor =
-        std::polar(1.0, kappa * (image.bin_start_m + 0.5 * image.bin_width_m));
-    std::complex<double> acc = 0;
-    for (std::uint32_t b = 0; b < image.bin_count; ++b) {
-      acc += double(bins[b]) * rotor;
-      rotor *= step;
-    }
-    sum += box * acc;
-  }
-  return sum;
-}
-
 bool same_return(const PathReturn& a, const PathReturn& b) noexcept {
   return a.path_length_m == b.path_length_m && a.weight == b.weight &&
          a.path_rate_mps == b.path_rate_mps && a.sigma_m == b.sigma_m && a.decay_m == b.decay_m &&

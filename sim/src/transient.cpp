@@ -43,6 +43,13 @@ std::complex<double> characteristic(const TransientImage& image, std::size_t pix
     return sum;
   for (std::uint32_t k = image.return_begin[pixel]; k < image.return_begin[pixel + 1]; ++k)
     if (image.returns[k].light == light) sum += characteristic(image.returns[k], frequency_hz);
+  return sum + binned_characteristic(image, pixel, light, frequency_hz);
+}
+
+std::complex<double> binned_characteristic(const TransientImage& image, std::size_t pixel,
+                                           std::uint32_t light, double frequency_hz) noexcept {
+  std::complex<double> sum = 0;
+  if (pixel >= image.pixel_count()) return sum;
   if (image.bin_count == 0) return sum;
   const double kappa = 2.0 * std::numbers::pi * frequency_hz / core::kSpeedOfLight;
   const double half = 0.5 * kappa * image.bin_width_m;

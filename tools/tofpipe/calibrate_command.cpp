@@ -27,6 +27,7 @@
 #include "tofpipe/sim/capture_plan.hpp"
 #include "tofpipe/sim/progress_bar.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 #include "tofpipe/sim/simulator.hpp"
 
 #ifndef TOFPIPE_SOURCE_DIR
@@ -41,29 +42,15 @@ using runtime::kExitOk;
 using runtime::kExitRuntimeFailure;
 using runtime::kExitUsageError;
 
-/// A path as given if it exists, else under the source tree (reference scenes from anywhere).
 std::string resolve(const std::string& path) {
-  if (fs::exists(path) || fs::path(path).is_absolute()) return path;
-  const fs::path in_tree = fs::path(TOFPIPE_SOURCE_DIR) / path;
-  return fs::exists(in_tree) ? in_tree.string() : path;
+  return sim::resolve_source_path(path, TOFPIPE_SOURCE_DIR);
 }
 
 /// `camera` is an index ("0") or a camera name ("tof0"); throws std::invalid_argument.
-std::uint32_t find_camera(const sim::Scene& scene, const std::string& camera) {
-  const bool numeric = !camera.empty() && std::all_of(camera.begin(), camera.end(), [](char c) {
-    return std::isdigit(static_cast<unsigned char>(c)) != 0;
-  });
-  if (numeric) {
-    const unsigned long index = std::stoul(camera);
-    if (index < scene.cameras.size()) return static_cast<std::uint32_t>(index);
-  }
-  std::string names;
-  for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
-    if (scene.cameras[i].name == camera) return static_cast<std::uint32_t>(i);
-    names += (names.empty() ? "" : ", ") + std::to_string(i) + " = " + scene.cameras[i].name;
-  }
+std::uint32_t camera_index(const sim::Scene& scene, const std::string& camera) {
+  if (const auto index = sim::find_camera(scene, camera)) return *index;
   throw std::invalid_argument(fmt::format("--camera: no camera '{}' in scene '{}' (cameras: {})",
-                                          camera, scene.name, names));
+                                          camera, scene.name, sim::camera_list(scene)));
 }
 
 /// Phase offset and gain of one moment's table plane over all pixels.
@@ -185,7 +172,7 @@ int run_calibrate(const CalibrateOptions& options, std::ostream& out, std::ostre
   try {
     target = sim::load_scene(resolve(options.scene));
     if (options.seed >= 0) target.render.seed = static_cast<std::uint64_t>(options.seed);
-    camera = find_camera(target, options.camera);
+    camera = camera_index(target, options.camera);
     apply_plan_options(options, target.cameras[camera].capture);
     sim::validate_scene(target);  // the plan options within the camera's limits
     setup_file = sim::load_scene(resolve(options.calibration_scene));

@@ -22,6 +22,7 @@
 #include "tofpipe/sim/exr_image.hpp"
 #include "tofpipe/sim/progress_bar.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 #include "tofpipe/sim/simulator.hpp"
 #include "tofpipe/sim/transient_binning.hpp"
 #include "tofpipe/sim/transient_cube.hpp"
@@ -68,27 +69,14 @@ std::string frame_stem(std::uint64_t index) {
   return buffer;
 }
 
-/// A path as given if it exists, else under the source tree (reference scenes from anywhere).
 std::string resolve(const std::string& path) {
-  if (fs::exists(path) || fs::path(path).is_absolute()) return path;
-  const fs::path in_tree = fs::path(TOFPIPE_SOURCE_DIR) / path;
-  return fs::exists(in_tree) ? in_tree.string() : path;
+  return sim::resolve_source_path(path, TOFPIPE_SOURCE_DIR);
 }
 
-std::uint32_t find_camera(const sim::Scene& scene, const std::string& camera, std::string& error) {
-  const bool numeric = !camera.empty() && std::all_of(camera.begin(), camera.end(), [](char c) {
-    return std::isdigit(static_cast<unsigned char>(c)) != 0;
-  });
-  if (numeric && std::stoul(camera) < scene.cameras.size()) {
-    return static_cast<std::uint32_t>(std::stoul(camera));
-  }
-  std::string names;
-  for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
-    if (scene.cameras[i].name == camera) return static_cast<std::uint32_t>(i);
-    names += (names.empty() ? "" : ", ") + std::to_string(i) + " = " + scene.cameras[i].name;
-  }
+std::uint32_t camera_index(const sim::Scene& scene, const std::string& camera, std::string& error) {
+  if (const auto index = sim::find_camera(scene, camera)) return *index;
   error = "--camera " + camera + ": no such camera in scene '" + scene.name +
-          "' (cameras: " + names + ")";
+          "' (cameras: " + sim::camera_list(scene) + ")";
   return 0;
 }
 
@@ -134,7 +122,7 @@ int run_sim_render(const SimRenderOptions& options, std::ostream& out, std::ostr
   }
   if (options.seed >= 0) scene.render.seed = static_cast<std::uint64_t>(options.seed);
   std::string error;
-  const std::uint32_t camera = find_camera(scene, options.camera, error);
+  const std::uint32_t camera = camera_index(scene, options.camera, error);
   if (!error.empty()) {
     err << "tofpipe sim render: error: " << error << "\n";
     return kExitUsageError;

@@ -70,6 +70,10 @@ struct TransientImage {
 std::complex<double> characteristic(const TransientImage& image, std::size_t pixel,
                                     std::uint32_t light, double frequency_hz) noexcept;
 
+/// H(ν) of one pixel's binned continuous part only, restricted to light `light`.
+std::complex<double> binned_characteristic(const TransientImage& image, std::size_t pixel,
+                                           std::uint32_t light, double frequency_hz) noexcept;
+
 /// H(ν) of one analytic return.
 std::complex<double> characteristic(const PathReturn& r, double frequency_hz) noexcept;
 
