@@ -3,3 +3,4 @@
 # msgs/CMakeLists.txt runs directly.
 add_subdirectory(launcher)
 add_subdirectory(tofpipe)
+add_subdirectory(bench)
