@@ -113,7 +113,7 @@ RESULTS_COLUMNS = {
     "width": _int(0),
     "height": _int(0),
     "pixels": _int(0),
-    "valid_fraction": _FRACTION,
+    "valid_fraction": _optional(_FRACTION),
     "all_mae_m": _optional(_LENGTH),
     "all_median_m": _optional(_LENGTH),
     "all_rmse_m": _optional(_LENGTH),
@@ -150,7 +150,7 @@ ERRORS_COLUMNS = {
     "snr_level": _snr_level,
     "subset": _enum("all", "multipath"),
     "quantile": _FRACTION,
-    "error_m": _LENGTH,
+    "error_m": _optional(_LENGTH),
 }
 
 STABILITY_COLUMNS = {
@@ -161,8 +161,8 @@ STABILITY_COLUMNS = {
     "separation_m": _LENGTH,
     "snr": _float(positive=True),
     "relative_strength": _float(0.0),
-    "trials": _int(1),
-    "success_rate": _FRACTION,
+    "trials": _int(0),
+    "success_rate": _optional(_FRACTION),
     "success_rate_both": _optional(_FRACTION),
 }
 

@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter  # noqa: E402
 
 import bench_io  # noqa: E402
 from bench_io import BenchDataError, methods_in  # noqa: E402
@@ -90,12 +90,38 @@ def pareto_front(points):
     return front
 
 
-def reference_frequency(rows):
-    """The base frequency with the most rows (ties: the lowest) — the one a chart shows."""
+def frequency_schedule(rows):
+    """{m: base frequency [Hz]} that the charts show: per m the frequency with the most rows
+    (ties: the lowest). A suite picks f per m (m·f within the light's modulation limit), and may
+    add off-schedule frequencies for some m; those appear as extra points, not as the line."""
     counts = {}
     for r in rows:
-        counts[r["base_frequency_hz"]] = counts.get(r["base_frequency_hz"], 0) + 1
-    return min(counts, key=lambda f: (-counts[f], f)) if counts else None
+        key = (r["m"], r["base_frequency_hz"])
+        counts[key] = counts.get(key, 0) + 1
+    schedule = {}
+    for (m, f), n in sorted(counts.items()):
+        if m not in schedule or n > counts[(m, schedule[m])]:
+            schedule[m] = f
+    return schedule
+
+
+def on_schedule(rows, schedule):
+    return [r for r in rows if schedule.get(r["m"]) == r["base_frequency_hz"]]
+
+
+def fmt_schedule(schedule, ms=None):
+    """'f = 23 MHz' or 'f = 23 MHz (m 2–4), 20 MHz (m 5)' for the m in `ms` (default: all)."""
+    ms = sorted(schedule if ms is None else set(ms) & set(schedule))
+    groups = []  # [f, first m, last m] runs of consecutive m with one frequency
+    for m in ms:
+        if groups and groups[-1][0] == schedule[m]:
+            groups[-1][2] = m
+        else:
+            groups.append([schedule[m], m, m])
+    if len(groups) == 1:
+        return fmt_frequency(groups[0][0])
+    parts = [f"{f / 1e6:g} MHz (m {a}{'' if a == b else f'–{b}'})" for f, a, b in groups]
+    return "f = " + ", ".join(parts)
 
 
 def reference_snr(rows):
@@ -139,6 +165,7 @@ class ChartSet:
         os.makedirs(folder, exist_ok=True)
 
     def save(self, fig, name, caption):
+        _plain_log_axes(fig)
         for ext in ("png", "svg"):
             fig.savefig(
                 os.path.join(self.folder, f"{name}.{ext}"),
@@ -168,6 +195,38 @@ def _maybe_log_y(ax, values):
         ax.set_yscale("log")
 
 
+def _plain_number(v, _position=None):
+    for scale, unit in ((1e9, " G"), (1e6, " M"), (1e4, " k")):
+        if abs(v) >= scale:
+            return f"{v / scale:g}{unit}"
+    return f"{v:g}"
+
+
+def _minor_number(v, _position=None):
+    # Minor log ticks: label 2, 3 and 5 times a power of ten only (the others would collide).
+    if v <= 0:
+        return ""
+    mantissa = v / 10 ** math.floor(math.log10(v) + 1e-9)
+    return _plain_number(v) if min(abs(mantissa - k) for k in (2, 3, 5)) < 1e-6 else ""
+
+
+def _plain_log_axes(fig):
+    """Log-axis labels as plain numbers (2, 5, 10 cm; 3 M px/s; not 2×10⁰); minor ticks are
+    labelled only where an axis spans under ~1.5 decades and its major ticks alone would leave
+    it almost unlabelled. Runs when a figure is saved, once every limit is final."""
+    plain = FuncFormatter(_plain_number)
+    for ax in fig.axes:
+        for axis, (lo, hi), scale in (
+            (ax.xaxis, ax.get_xlim(), ax.get_xscale()),
+            (ax.yaxis, ax.get_ylim(), ax.get_yscale()),
+        ):
+            if scale != "log":
+                continue
+            axis.set_major_formatter(plain)
+            narrow = lo > 0 and hi / lo < 30
+            axis.set_minor_formatter(FuncFormatter(_minor_number) if narrow else NullFormatter())
+
+
 def _scene_label(run, scene):
     return f"{scene} ({run.scene_kind(scene)} scene)"
 
@@ -176,13 +235,15 @@ def _scene_label(run, scene):
 
 
 def chart_pareto(run, scene, charts):
-    rows_scene = run.rows(scene=scene)
-    f = reference_frequency(rows_scene)
-    snr = reference_snr([r for r in rows_scene if r["base_frequency_hz"] == f])
+    schedule = frequency_schedule(run.rows(scene=scene))
+    scheduled = on_schedule(run.rows(scene=scene), schedule)
+    snr = reference_snr(scheduled)
     rows = [
         r
-        for r in run.rows(scene=scene, base_frequency_hz=f, snr_level=snr)
-        if r["pixels_per_s_all"] is not None and r["all_mae_m"] is not None
+        for r in scheduled
+        if r["snr_level"] == snr
+        and r["pixels_per_s_all"] is not None
+        and r["all_mae_m"] is not None
     ]
     if not rows:
         charts.note(f"pareto_{scene}: skipped, no row with both pixels_per_s_all and all_mae_m")
@@ -234,14 +295,15 @@ def chart_pareto(run, scene, charts):
     ax.set_ylabel("range MAE over valid pixels [cm]")
     ax.set_title(
         f"{_scene_label(run, scene)}: accuracy against throughput\n"
-        f"{fmt_frequency(f)}, {fmt_snr(snr)}; one point per method x m (filled: all pixels)"
+        f"{fmt_schedule(schedule, [r['m'] for r in rows])}, {fmt_snr(snr)}; "
+        "one point per method x m (filled: all pixels)"
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(handles=handles, fontsize=8, loc="best")
     best = rows[front[0]] if front else None
     caption = (
         f"{scene}: lower is more accurate, right is faster; points on the black step line are "
-        f"not beaten on both at once ({fmt_frequency(f)}, {fmt_snr(snr)})."
+        f"not beaten on both at once ({fmt_snr(snr)})."
     )
     if best:
         caption += f" The most accurate front point is {best['method']} m={best['m']}."
@@ -254,12 +316,16 @@ def chart_error_vs_snr(run, scene, charts):
         for r in run.rows(scene=scene)
         if r["snr_measured"] is not None and r["snr_measured"] > 0 and r["all_rmse_m"] is not None
     ]
-    f = reference_frequency(rows_scene)
-    rows = [r for r in rows_scene if r["base_frequency_hz"] == f]
-    if not rows:
-        charts.note(f"error_vs_snr_{scene}: skipped, no row with snr_measured and all_rmse_m")
+    schedule = frequency_schedule(run.rows(scene=scene))
+    rows = on_schedule(rows_scene, schedule)
+    # A panel per m that was swept over SNR (at least two SNR levels); one point is no curve.
+    ms = sorted(
+        m for m in {r["m"] for r in rows} if len({r["snr_level"] for r in rows if r["m"] == m}) > 1
+    )
+    if not ms:
+        charts.note(f"error_vs_snr_{scene}: skipped, no m with two or more SNR levels")
         return
-    ms = sorted({r["m"] for r in rows})
+    rows = [r for r in rows if r["m"] in ms]
     ncols = min(4, len(ms))
     nrows = math.ceil(len(ms) / ncols)
     fig, axes = plt.subplots(
@@ -295,7 +361,7 @@ def chart_error_vs_snr(run, scene, charts):
             )
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_title(f"m = {m}")
+        ax.set_title(f"m = {m}, {fmt_frequency(schedule[m])}")
         ax.grid(True, which="both", alpha=0.3)
         ax.set_xlabel("measured SNR |b1|/σ(b1)")
     for ax in axes[:, 0]:
@@ -313,7 +379,7 @@ def chart_error_vs_snr(run, scene, charts):
     ]
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=8)
     fig.suptitle(
-        f"{_scene_label(run, scene)}: range error against measured SNR, {fmt_frequency(f)}\n"
+        f"{_scene_label(run, scene)}: range error against measured SNR\n"
         "all valid pixels; the dashed line is the physical limit for one return"
     )
     fig.tight_layout(rect=(0, 0.1 if nrows == 1 else 0.06, 1, 1))
@@ -321,50 +387,54 @@ def chart_error_vs_snr(run, scene, charts):
         fig,
         f"error_vs_snr_{scene}",
         f"{scene}: how far each method's RMSE sits above the Cramér–Rao bound (dashed) as SNR "
-        f"grows; a line flattening above the bound is a bias floor (multipath), not noise "
-        f"({fmt_frequency(f)}).",
+        "grows; a line flattening above the bound is a bias floor (multipath), not noise.",
     )
 
 
 def chart_error_vs_m(run, scene, charts):
     rows_scene = run.rows(scene=scene)
-    snr = reference_snr(rows_scene)
+    schedule = frequency_schedule(rows_scene)
+    snr = reference_snr(on_schedule(rows_scene, schedule))
     rows = [r for r in rows_scene if r["snr_level"] == snr and r["all_mae_m"] is not None]
-    if not rows:
-        charts.note(f"error_vs_m_{scene}: skipped, no row with all_mae_m at {fmt_snr(snr)}")
+    if len({r["m"] for r in rows}) < 2:
+        charts.note(f"error_vs_m_{scene}: skipped, fewer than two m at {fmt_snr(snr)}")
         return
-    freqs = sorted({r["base_frequency_hz"] for r in rows})
-    styles = ["-", "--", "-.", ":"]
     has_mp = any(r["mp_mae_m"] is not None for r in rows)
     subsets = [("all_mae_m", "all valid pixels")] + (
         [("mp_mae_m", "multipath pixels")] if has_mp else []
     )
     fig, axes = plt.subplots(
-        1, len(subsets), figsize=(6 * len(subsets), 4.6), squeeze=False, sharey=True
+        1, len(subsets), figsize=(6 * len(subsets), 4.8), squeeze=False, sharey=True
     )
     methods = methods_in(rows)
+    off_schedule = False
     for ax, (key, label) in zip(axes[0], subsets):
         for method in methods:
             colour, marker = method_style(method)
-            for fi, f in enumerate(freqs):
-                mine = sorted(
-                    (
-                        r
-                        for r in rows
-                        if r["method"] == method
-                        and r["base_frequency_hz"] == f
-                        and r[key] is not None
-                    ),
-                    key=lambda r: r["m"],
-                )
-                if mine:
-                    ax.plot(
-                        [r["m"] for r in mine],
-                        _cm([r[key] for r in mine]),
+            mine = [r for r in rows if r["method"] == method and r[key] is not None]
+            line = sorted(on_schedule(mine, schedule), key=lambda r: r["m"])
+            ax.plot(
+                [r["m"] for r in line],
+                _cm([r[key] for r in line]),
+                color=colour,
+                marker=marker,
+                ms=4,
+            )
+            # Other base frequencies at the same m: hollow markers labelled with f [MHz].
+            for r in mine:
+                if r not in line:
+                    off_schedule = True
+                    ax.scatter(
+                        [r["m"]], [r[key] * CM_PER_M], marker=marker, s=30, facecolors="none",
+                        edgecolors=colour, zorder=3,
+                    )  # fmt: skip
+                    ax.annotate(
+                        f"{r['base_frequency_hz'] / 1e6:g}",
+                        (r["m"], r[key] * CM_PER_M),
+                        textcoords="offset points",
+                        xytext=(4, -2),
+                        fontsize=6,
                         color=colour,
-                        marker=marker,
-                        ls=styles[fi % len(styles)],
-                        ms=4,
                     )
         ax.set_yscale("log")
         ax.set_xlabel("m (number of frequencies / harmonics)")
@@ -376,14 +446,16 @@ def chart_error_vs_m(run, scene, charts):
         Line2D([], [], color=method_style(me)[0], marker=method_style(me)[1], label=me)
         for me in methods
     ]
-    if len(freqs) > 1:
-        handles += [
-            Line2D([], [], color="grey", ls=styles[i % len(styles)], label=fmt_frequency(f))
-            for i, f in enumerate(freqs)
-        ]
+    if off_schedule:
+        handles.append(
+            Line2D([], [], color="grey", marker="o", mfc="none", ls="",
+                   label="other base frequency (label: MHz)")
+        )  # fmt: skip
     axes[0, -1].legend(handles=handles, fontsize=8)
-    freq_text = fmt_frequency(freqs[0]) if len(freqs) == 1 else "base frequency by line style"
-    fig.suptitle(f"{_scene_label(run, scene)}: range MAE against m, {fmt_snr(snr)}, {freq_text}")
+    fig.suptitle(
+        f"{_scene_label(run, scene)}: range MAE against m, {fmt_snr(snr)}\n"
+        f"lines: {fmt_schedule(schedule, [r['m'] for r in rows])}"
+    )
     fig.tight_layout()
     charts.save(
         fig,
@@ -393,10 +465,10 @@ def chart_error_vs_m(run, scene, charts):
     )
 
 
-def _best_m(run, scene, method, f, snr):
+def _best_m(run, scene, method, schedule, snr):
     rows = [
         r
-        for r in run.rows(scene=scene, method=method, base_frequency_hz=f, snr_level=snr)
+        for r in on_schedule(run.rows(scene=scene, method=method, snr_level=snr), schedule)
         if r["all_mae_m"] is not None
     ]
     return min(rows, key=lambda r: (r["all_mae_m"], r["m"]))["m"] if rows else None
@@ -409,16 +481,20 @@ def chart_error_cdf(run, scene, charts):
     if not rows_scene:
         charts.note(f"error_cdf_{scene}: skipped, errors.csv has no rows for this scene")
         return
-    f = reference_frequency(rows_scene)
-    snr = reference_snr([e for e in rows_scene if e["base_frequency_hz"] == f])
-    rows = [e for e in rows_scene if e["base_frequency_hz"] == f and e["snr_level"] == snr]
+    schedule = frequency_schedule(run.rows(scene=scene)) or frequency_schedule(rows_scene)
+    rows = on_schedule(rows_scene, schedule)
+    snr = reference_snr(rows)
+    rows = [e for e in rows if e["snr_level"] == snr and e["error_m"] is not None]
+    if not rows:
+        charts.note(f"error_cdf_{scene}: skipped, no errors.csv rows on the frequency schedule")
+        return
     subsets = [s for s in ("all", "multipath") if any(e["subset"] == s for e in rows)]
     fig, axes = plt.subplots(1, len(subsets), figsize=(6 * len(subsets), 4.6), squeeze=False)
     methods = methods_in(rows)
     chosen = {}
     for method in methods:
         ms = sorted({e["m"] for e in rows if e["method"] == method})
-        best = _best_m(run, scene, method, f, snr)
+        best = _best_m(run, scene, method, schedule, snr)
         chosen[method] = best if best in ms else ms[-1]
     floor_cm = 1e-3  # 10 µm: zero errors are drawn here on the log axis
     for ax, subset in zip(axes[0], subsets):
@@ -434,7 +510,8 @@ def chart_error_cdf(run, scene, charts):
                     [max(p[1] * CM_PER_M, floor_cm) for p in q],
                     [p[0] for p in q],
                     color=colour,
-                    label=f"{method} (m={chosen[method]})",
+                    label=f"{method} (m={chosen[method]}, "
+                    f"{schedule[chosen[method]] / 1e6:g} MHz)",
                 )
         for x in (1, 2, 5, 10):
             ax.axvline(x, color="grey", lw=0.6, ls=":")
@@ -447,14 +524,14 @@ def chart_error_cdf(run, scene, charts):
         ax.legend(fontsize=8, loc="upper left")
     fig.suptitle(
         f"{_scene_label(run, scene)}: cumulative distribution of |range error|\n"
-        f"{fmt_frequency(f)}, {fmt_snr(snr)}; each method at its lowest-MAE m"
+        f"{fmt_snr(snr)}; each method at its lowest-MAE m (legend)"
     )
     fig.tight_layout()
     charts.save(
         fig,
         f"error_cdf_{scene}",
         f"{scene}: read the share of pixels below 1/2/5 cm where each curve crosses the dotted "
-        f"lines; the right tail is the outliers ({fmt_frequency(f)}, {fmt_snr(snr)}).",
+        f"lines; the right tail is the outliers ({fmt_snr(snr)}).",
     )
 
 
@@ -503,7 +580,8 @@ def stability_panels(rows, map_name):
             ys = sorted({r[yk] for r in cell})
             grid = np.full((len(ys), len(xs)), np.nan)
             for r in cell:
-                grid[ys.index(r[yk]), xs.index(r[xk])] = r["success_rate"]
+                rate = r["success_rate"]
+                grid[ys.index(r[yk]), xs.index(r[xk])] = np.nan if rate is None else rate
             panels.append((method, m, f, z, xs, ys, grid))
     return panels
 
@@ -550,7 +628,7 @@ def chart_stability(run, map_name, charts):
             vmax=1.0,
             interpolation="nearest",
         )
-        if grid.size <= 80:
+        if grid.size <= 48:
             for (yi, xi), v in np.ndenumerate(grid):
                 if not np.isnan(v):
                     ax.text(
@@ -604,19 +682,23 @@ _KIND_ORDER = {"sparse": 0, "mixed": 1, "diffuse": 2}
 
 def comparison_config(run, scene):
     """(m, f, snr) at which Pisarenko, MESE and adaptive are compared on one scene: the m of the
-    scene's choice map if there is one, else the largest m all three share."""
+    scene's choice map if there is one, else the m of the run's choice maps (so that all scenes
+    compare at one m), else the largest m all three share."""
     rows = [r for r in run.rows(scene=scene) if r["method"] in COMPARED]
     if not rows:
         return None
-    f = reference_frequency(rows)
-    snr = reference_snr([r for r in rows if r["base_frequency_hz"] == f])
-    rows = [r for r in rows if r["base_frequency_hz"] == f and r["snr_level"] == snr]
+    schedule = frequency_schedule(run.rows(scene=scene))
+    rows = on_schedule(rows, schedule)
+    snr = reference_snr(rows)
+    rows = [r for r in rows if r["snr_level"] == snr]
     present = {r["method"] for r in rows}
     common = set.intersection(*({r["m"] for r in rows if r["method"] == me} for me in present))
+    if not common:
+        return None
     mapped = sorted(m for (s, m) in run.choice_maps if s == scene and m in common)
-    if mapped:
-        return mapped[-1], f, snr
-    return (max(common), f, snr) if common else None
+    mapped = mapped or sorted(m for (s, m) in run.choice_maps if m in common)
+    m = mapped[-1] if mapped else max(common)
+    return m, schedule[m], snr
 
 
 def chart_sparse_vs_diffuse(run, charts):

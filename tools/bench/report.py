@@ -154,9 +154,10 @@ SUMMARY_METRICS = [
 
 def scene_summary(run, scene):
     scene_rows = run.rows(scene=scene)
-    f = charts_mod.reference_frequency(scene_rows)
-    snr = charts_mod.reference_snr([r for r in scene_rows if r["base_frequency_hz"] == f])
-    rows = [r for r in scene_rows if r["base_frequency_hz"] == f and r["snr_level"] == snr]
+    schedule = charts_mod.frequency_schedule(scene_rows)
+    rows = charts_mod.on_schedule(scene_rows, schedule)
+    snr = charts_mod.reference_snr(rows)
+    rows = [r for r in rows if r["snr_level"] == snr]
     adaptive = [r for r in rows if r["method"] == "adaptive"]
     out = []
     for key, label, lower, fmt in SUMMARY_METRICS:
@@ -175,8 +176,8 @@ def scene_summary(run, scene):
         out.append((label, f"{best['method']} m={best['m']}", fmt(best[key]), own_text, ratio))
     head = (
         f"### {scene} ({run.scene_kind(scene)})\n\n"
-        f"At f = {mhz(f)} MHz, SNR level {snr_text(snr)} (the scene's reference configuration); "
-        "each method at its best m for each metric.\n\n"
+        f"At {charts_mod.fmt_schedule(schedule, [r['m'] for r in rows])}, "
+        f"{charts_mod.fmt_snr(snr)}; each method at its best m for each metric.\n\n"
     )
     return head + table(["metric", "best", "value", "adaptive", "adaptive / best"], out) + "\n"
 

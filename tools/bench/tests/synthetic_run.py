@@ -15,7 +15,12 @@ SCENES = [("corner_sparse", "sparse"), ("fog_diffuse", "diffuse")]
 METHODS = ["mese", "pisarenko", "adaptive"]
 MS = [2, 3, 4]
 SNRS = [10.0, 30.0, 100.0]
-FREQUENCY_HZ = 20e6
+# Like bench/suites/full.yaml: "scene" = the scene's own exposure (here SNR 50), a base frequency
+# per m (m·f within the light's limit), and one off-schedule frequency at m = 3.
+SCENE_SNR = 50.0
+FREQUENCY_HZ = {2: 23e6, 3: 23e6, 4: 20e6}
+OFF_SCHEDULE = (3, 16e6, "scene")
+FREQUENCY_HZ_STABILITY = 23e6
 MAP_M = 3
 WIDTH, HEIGHT = 16, 12
 
@@ -67,8 +72,12 @@ def make_run(directory):
     for scene, kind in SCENES:
         for method in METHODS:
             for m in MS:
-                for snr in SNRS:
-                    mae = _mae(kind, method, m, snr)
+                configs = [(FREQUENCY_HZ[m], snr) for snr in SNRS + ["scene"]]
+                if m == OFF_SCHEDULE[0]:
+                    configs.append(OFF_SCHEDULE[1:])
+                for f, level in configs:
+                    snr = SCENE_SNR if level == "scene" else level
+                    mae = _mae(kind, method, m, snr) * (1.3 if f == OFF_SCHEDULE[1] else 1.0)
                     cost_ns = {"mese": 180.0, "pisarenko": 90.0, "adaptive": 120.0}[method] * m
                     adaptive = method == "adaptive"
                     sparse_share = 0.7 if kind == "sparse" else 0.1
@@ -77,8 +86,8 @@ def make_run(directory):
                         "kind": kind,
                         "method": method,
                         "m": m,
-                        "base_frequency_hz": FREQUENCY_HZ,
-                        "snr_level": snr,
+                        "base_frequency_hz": f,
+                        "snr_level": level,
                         "snr_measured": snr * 0.93,
                         "takes": 4,
                         "width": WIDTH,
@@ -121,8 +130,8 @@ def make_run(directory):
                                     "scene": scene,
                                     "method": method,
                                     "m": m,
-                                    "base_frequency_hz": FREQUENCY_HZ,
-                                    "snr_level": snr,
+                                    "base_frequency_hz": f,
+                                    "snr_level": level,
                                     "subset": subset,
                                     "quantile": q,
                                     "error_m": float(np.quantile(e, q)),
@@ -187,7 +196,7 @@ def _stability_row(map_name, method, sep, snr, strength, rate):
         "map": map_name,
         "method": method,
         "m": MAP_M,
-        "base_frequency_hz": FREQUENCY_HZ,
+        "base_frequency_hz": FREQUENCY_HZ_STABILITY,
         "separation_m": sep,
         "snr": snr,
         "relative_strength": strength,

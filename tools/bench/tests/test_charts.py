@@ -84,10 +84,18 @@ class ParetoFrontTest(unittest.TestCase):
         self.assertIsNone(charts.resolution_limit(seps, [1.0, 1.0, 1.0, 0.5]))
 
     def test_reference_configuration(self):
-        rows = [{"snr_level": s, "base_frequency_hz": f} for s, f in [(10.0, 2e7), (30.0, 2e7),
-                                                                       (100.0, 3e7)]]  # fmt: skip
+        # Per m the base frequency with the most rows: m = 3 has 23 MHz twice and 16 MHz once.
+        rows = [
+            {"m": m, "snr_level": s, "base_frequency_hz": f}
+            for m, s, f in [(3, 10.0, 23e6), (3, 30.0, 23e6), (3, 30.0, 16e6), (5, 100.0, 20e6)]
+        ]
+        schedule = charts.frequency_schedule(rows)
+        self.assertEqual(schedule, {3: 23e6, 5: 20e6})
+        self.assertEqual(len(charts.on_schedule(rows, schedule)), 3)
+        self.assertEqual(charts.fmt_schedule({2: 23e6, 3: 23e6, 4: 23e6, 5: 20e6}),
+                         "f = 23 MHz (m 2–4), 20 MHz (m 5)")  # fmt: skip
+        self.assertEqual(charts.fmt_schedule({4: 23e6}), "f = 23 MHz")
         self.assertEqual(charts.reference_snr(rows), 30.0)
-        self.assertEqual(charts.reference_frequency(rows), 2e7)
         self.assertEqual(charts.reference_snr(rows + [{"snr_level": "scene"}]), "scene")
 
 
@@ -118,15 +126,24 @@ class ChartsAndReportTest(unittest.TestCase):
         self.assertEqual(self.report.returncode, 0, self.report.stderr)
         with open(self.md_path, encoding="utf-8") as f:
             md = f.read()
-        self.assertIn("Generated file", md)
-        self.assertIn("tofpipe bench --suite bench/suites/synthetic.yaml", md)
-        self.assertIn("0123456789abcdef0123456789abcdef01234567", md)  # commit from results.json
-        self.assertIn("| metric | best | value | adaptive | adaptive / best |", md)
-        self.assertIn("| method | m | f [MHz] | SNR | SNR meas. |", md)
-        self.assertIn("## Stability findings", md)
-        # The synthetic MAE of Pisarenko, m=2, SNR 30 on the sparse scene: 1.9 cm, the best.
-        mae = synthetic_run._mae("sparse", "pisarenko", 2, 30.0)
-        self.assertIn(f"| MAE, all pixels [cm] | pisarenko m=2 | {mae * 100:.3g} |", md)
+        expected = [
+            "Generated file",
+            "tofpipe bench --suite bench/suites/synthetic.yaml",
+            "0123456789abcdef0123456789abcdef01234567",  # the commit from results.json
+            "| metric | best | value | adaptive | adaptive / best |",
+            "| method | m | f [MHz] | SNR | SNR meas. |",
+            "## Stability findings",
+            "f = 23 MHz (m 2–3), 20 MHz (m 4)",  # the per-m base frequency of synthetic_run
+        ]
+        # The best MAE on the sparse scene at its own exposure, from synthetic_run's formula.
+        mae, method, m = min(
+            (synthetic_run._mae("sparse", me, m, synthetic_run.SCENE_SNR), me, m)
+            for me in synthetic_run.METHODS
+            for m in synthetic_run.MS
+        )
+        expected.append(f"| MAE, all pixels [cm] | {method} m={m} | {mae * 100:.3g} |")
+        for text in expected:
+            self.assertTrue(text in md, f"RESULTS.md lacks: {text}")
         links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
         self.assertEqual(sorted(os.path.basename(p)[:-4] for p in links), sorted(expected_charts()))
         for link in links:
