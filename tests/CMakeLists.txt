@@ -26,3 +26,6 @@ if(TARGET tofpipe_node_file_writer AND TARGET tofpipe_node_monitor)
     LIBS tofpipe::launcher tofpipe::transport tofpipe::sim LABELS roudi RUN_SERIAL TIMEOUT 120)
   add_dependencies(outputs_nodes_test tofpipe tofpipe_node_file_writer tofpipe_node_monitor)
 endif()
+# Issue 5 "Stability": sim → calibration → every range method → files, in process (no RouDi).
+tofpipe_test(stability_test stability_test.cpp
+  LIBS tofpipe::sim tofpipe::calibration tofpipe::range tofpipe::outputs tofpipe_outputs_test_pcl)
