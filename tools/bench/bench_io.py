@@ -223,6 +223,21 @@ def _check_results(path, rows):
         raise BenchDataError(f"{path}: no configuration rows")
 
 
+ALL_STATISTICS = [c for c in RESULTS_COLUMNS if c.startswith("all_")]
+MP_STATISTICS = [c for c in RESULTS_COLUMNS if c.startswith("mp_") and c != "mp_pixels"]
+
+
+def _blank_empty_statistics(row):
+    """Statistics over zero pixels are 'not applicable' (None), whatever number the file holds:
+    a method that flagged every pixel must not look perfect (MAE 0) in a chart or a table."""
+    if row["valid_fraction"] == 0 or row["pixels"] == 0:
+        for c in ALL_STATISTICS + MP_STATISTICS + ["cdf_error"]:
+            row[c] = None
+    if row["mp_pixels"] == 0:
+        for c in MP_STATISTICS:
+            row[c] = None
+
+
 def config_key(row):
     """The identity of a configuration: (scene, method, m, base_frequency_hz, snr_level)."""
     return (row["scene"], row["method"], row["m"], row["base_frequency_hz"], row["snr_level"])
@@ -238,6 +253,8 @@ class BenchRun:
             raise BenchDataError(f"{results_path}: not found (is {directory} a bench output?)")
         self.results = read_csv(results_path, RESULTS_COLUMNS)
         _check_results(results_path, self.results)
+        for row in self.results:
+            _blank_empty_statistics(row)
         self.errors = self._optional_csv("errors.csv", ERRORS_COLUMNS)
         self.stability = self._optional_csv("stability.csv", STABILITY_COLUMNS)
         self.meta = self._read_meta()

@@ -64,6 +64,13 @@ def method_style(method):
     return _PALETTE[i % len(_PALETTE)], _MARKERS[i % len(_MARKERS)]
 
 
+def method_linewidth(method):
+    # Earlier methods draw thicker, so a method that equals another (adaptive choosing MESE on
+    # every pixel) shows as a thin line inside a thick one instead of hiding it.
+    order = bench_io.METHOD_ORDER
+    return 2.8 - 0.35 * (order.index(method) if method in order else len(order))
+
+
 # --- small pure helpers (unit-tested) ------------------------------------------------------------
 
 
@@ -190,8 +197,9 @@ def _cm(values):
 
 
 def _maybe_log_y(ax, values):
+    # Log when the errors span more than ~one decade (a 70 cm naive point would flatten the rest).
     positive = [v for v in values if v is not None and v > 0]
-    if positive and max(positive) / min(positive) > 20:
+    if positive and max(positive) / min(positive) > 8:
         ax.set_yscale("log")
 
 
@@ -258,9 +266,12 @@ def chart_pareto(run, scene, charts):
         y = [r["all_mae_m"] * CM_PER_M for r in mine]
         ax.scatter(x, y, color=colour, marker=marker, s=36, zorder=3)
         for r, xi, yi in zip(mine, x, y):
-            ax.annotate(
-                f"m={r['m']}", (xi, yi), textcoords="offset points", xytext=(4, 3), fontsize=7
+            # A low valid share makes a low MAE cheap: say so next to the point.
+            valid = r["valid_fraction"]
+            label = f"m={r['m']}" + (
+                f" ({valid:.0%} valid)" if valid is not None and valid < 0.9 else ""
             )
+            ax.annotate(label, (xi, yi), textcoords="offset points", xytext=(4, 3), fontsize=7)
         mp = [(r["pixels_per_s_all"], r["mp_mae_m"]) for r in mine if r["mp_mae_m"] is not None]
         if mp:
             ax.scatter(
@@ -279,6 +290,10 @@ def chart_pareto(run, scene, charts):
     ax.plot(fx, fy, drawstyle="steps-pre", color="black", lw=1.5, alpha=0.7, zorder=2)
     ax.scatter(fx, fy, s=130, facecolors="none", edgecolors="black", lw=1.2, zorder=4)
     handles.append(Line2D([], [], color="black", lw=1.5, label="Pareto front (all pixels)"))
+    drawn = {(r["method"], r["m"]) for r in rows}
+    for r in scheduled:
+        if r["snr_level"] == snr and (r["method"], r["m"]) not in drawn and r["all_mae_m"] is None:
+            handles.append(Line2D([], [], ls="", label=f"{r['method']} m={r['m']}: no valid pixel"))
     if any(r["mp_mae_m"] is not None for r in rows):
         handles.append(
             Line2D(
@@ -288,7 +303,7 @@ def chart_pareto(run, scene, charts):
     ax.set_xscale("log")
     _maybe_log_y(ax, [r["all_mae_m"] for r in rows] + [r["mp_mae_m"] for r in rows])
     ax.set_xlabel(
-        f"throughput on all cores ({threads} threads) [pixels/s]"
+        f"throughput on all cores ({threads} thread{'s' if threads > 1 else ''}) [pixels/s]"
         if threads
         else "throughput on all cores [pixels/s]"
     )
@@ -329,7 +344,11 @@ def chart_error_vs_snr(run, scene, charts):
     ncols = min(4, len(ms))
     nrows = math.ceil(len(ms) / ncols)
     fig, axes = plt.subplots(
-        nrows, ncols, figsize=(3.6 * ncols + 0.5, 3.2 * nrows + 1.0), squeeze=False, sharey=True
+        nrows,
+        ncols,
+        figsize=(max(8.0, 3.6 * ncols + 0.5), 3.2 * nrows + 1.2),
+        squeeze=False,
+        sharey=True,
     )
     methods = methods_in(rows)
     for ax, m in zip(axes.flat, ms):
@@ -342,7 +361,14 @@ def chart_error_vs_snr(run, scene, charts):
             if not mine:
                 continue
             x = [r["snr_measured"] for r in mine]
-            ax.plot(x, _cm([r["all_rmse_m"] for r in mine]), color=colour, marker=marker, ms=4)
+            ax.plot(
+                x,
+                _cm([r["all_rmse_m"] for r in mine]),
+                color=colour,
+                marker=marker,
+                ms=4,
+                lw=method_linewidth(method),
+            )
             mae = [(r["snr_measured"], r["all_mae_m"]) for r in mine if r["all_mae_m"] is not None]
             ax.plot([p[0] for p in mae], _cm([p[1] for p in mae]), color=colour, ls=":", lw=1)
         # The bound depends on the configuration, not the method: average over methods per level.
@@ -419,6 +445,7 @@ def chart_error_vs_m(run, scene, charts):
                 color=colour,
                 marker=marker,
                 ms=4,
+                lw=method_linewidth(method),
             )
             # Other base frequencies at the same m: hollow markers labelled with f [MHz].
             for r in mine:
@@ -510,6 +537,7 @@ def chart_error_cdf(run, scene, charts):
                     [max(p[1] * CM_PER_M, floor_cm) for p in q],
                     [p[0] for p in q],
                     color=colour,
+                    lw=method_linewidth(method),
                     label=f"{method} (m={chosen[method]}, "
                     f"{schedule[chosen[method]] / 1e6:g} MHz)",
                 )

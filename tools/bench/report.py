@@ -132,7 +132,8 @@ Formulas and the sim's noise model: docs/bench.md.
 
 
 def _best(rows, key, lower_is_better=True):
-    rows = [r for r in rows if r[key] is not None]
+    # Only configurations with valid pixels compete: flagging everything is neither fast nor exact.
+    rows = [r for r in rows if r[key] is not None and r["all_mae_m"] is not None]
     if not rows:
         return None
     sign = 1 if lower_is_better else -1
@@ -364,6 +365,11 @@ def render(run, captions, notes, link_dir, command):
     return "\n".join(p for p in parts if p)
 
 
+def suite_path(suite):
+    """results.json names the suite ('full'); the command wants its file."""
+    return suite if suite.endswith((".yaml", ".yml")) else f"bench/suites/{suite}.yaml"
+
+
 def copy_charts(source, target, names):
     """Copies <name>.png/.svg into `target`, removing charts of earlier runs that are gone now."""
     os.makedirs(target, exist_ok=True)
@@ -403,7 +409,7 @@ def main(argv):
         captions, notes = doc.get("charts", {}), doc.get("notes", [])
         copy_charts(os.path.join(args.dir, "charts"), charts_dir, captions)
         link_dir = os.path.relpath(os.path.abspath(charts_dir), out_dir).replace(os.sep, "/")
-        suite = run.meta.get("suite", "bench/suites/full.yaml")
+        suite = suite_path(run.meta.get("suite") or "full")
         command = args.command or f"tofpipe bench --suite {suite} --out DIR --report {args.out}"
         text = render(run, captions, notes, link_dir, command)
     except (BenchDataError, OSError, ValueError) as e:

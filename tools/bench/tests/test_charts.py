@@ -27,6 +27,7 @@ import interpreter  # noqa: E402
 
 interpreter.require_numpy_matplotlib()
 
+import bench_io  # noqa: E402
 import charts  # noqa: E402
 import synthetic_run  # noqa: E402
 
@@ -208,6 +209,17 @@ class MalformedInputTest(unittest.TestCase):
         r = run_script("charts.py", self.run_dir)
         self.assertEqual(r.returncode, 2)
         self.assertIn("header lacks column(s) pixels_per_s_all", r.stderr)
+
+    def test_zero_valid_pixels_are_not_applicable(self):
+        # A method that flagged every pixel must not look perfect: its statistics become None.
+        line = self._corrupt("results.csv", "valid_fraction", "0")
+        self._corrupt("results.csv", "all_mae_m", "0")
+        run = bench_io.BenchRun(self.run_dir)
+        row = run.results[line - 2]
+        self.assertIsNone(row["all_mae_m"])
+        self.assertIsNone(row["mp_mae_m"])
+        self.assertIsNone(row["cdf_error"])
+        self.assertIsNotNone(row["pixels_per_s_all"])
 
     def test_nan_in_error_map_is_rejected(self):
         import numpy as np
