@@ -18,10 +18,6 @@ constexpr std::uint8_t code(PixelStatus s) {
   return std::uint8_t(s);
 }
 
-bool finite(Cf c) noexcept {
-  return std::isfinite(c.real()) && std::isfinite(c.imag());
-}
-
 }  // namespace
 
 void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTable table,
@@ -81,9 +77,7 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   status_.assign(n, 0);
   valid_.assign(n, 0);
   if (config.smoothing_sigma_px > 0) smoother_.prepare(width, height, config.smoothing_sigma_px);
-  bias_pixels_.assign(kBiasTile, {});
-  bias_results_.assign(kBiasTile, {});
-  bias_index_.assign(kBiasTile, 0);
+  check_.assign(n, 0.0f);
   collected_ = 0;
   output_sequence_ = 0;
   statistics_ = {};
@@ -112,7 +106,15 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   const std::size_t n = p.pixel_count();
   const bool estimated = config_.b0 == B0Mode::estimated;
   statistics_ = {};
-  averager_.average(takes_, mean_, statistics_.rejection);
+  // One take: nothing to reject or average (TakeAverager would copy it); use it in place.
+  const DemodulatedFrame* mean = &takes_[0];
+  if (config_.takes > 1) {
+    averager_.average(takes_, mean_, statistics_.rejection);
+    mean = &mean_;
+  } else {
+    statistics_.rejection = TakeRejection{};
+    statistics_.rejection.takes = 1;
+  }
   const bool all_rejected = statistics_.rejection.all_rejected();
 
   out.header = first_header_;
@@ -124,41 +126,61 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   out.base_frequency_hz = p.base_frequency_hz;
   float* re = out.moments_re.data();
   float* im = out.moments_im.data();
+  std::uint8_t* status = status_.data();
+  // check[px] = Σ (v − v) over the pixel's moments: 0 if all are finite, NaN otherwise (inf − inf
+  // and NaN − NaN are NaN). Pure float, so the loops vectorise (isfinite does not).
+  float* check = check_.data();
+  const float* mre = mean->re.data();
+  const float* mim = mean->im.data();
+  const std::uint8_t* saturated = mean->saturated.data();
 
-  // Steps 3 and status of the raw data: divide by the table.
-  for (std::size_t px = 0; px < n; ++px) {
-    std::uint8_t st = code(PixelStatus::ok);
-    if (all_rejected) {
-      st = code(PixelStatus::outlier);
-    } else if (mean_.saturated[px]) {
-      st = code(PixelStatus::saturated);
-    }
-    bool ok_values = true;
-    if (estimated) {
-      re[px] = 0;
-    } else {
-      const float b0 =
-          std::sqrt(mean_.re[px] * mean_.re[px] + mean_.im[px] * mean_.im[px]) * inverse_re_[px];
+  // Step 3: divide by the table, plane by plane (each loop vectorises over pixels).
+  if (estimated) {
+    std::fill_n(re, n, 0.0f);
+    std::fill_n(check, n, 0.0f);
+  } else {
+    const float* inverse0 = inverse_re_.data();
+    for (std::size_t px = 0; px < n; ++px) {
+      const float b0 = std::sqrt(mre[px] * mre[px] + mim[px] * mim[px]) * inverse0[px];
       re[px] = b0;
-      ok_values &= std::isfinite(b0);
+      check[px] = b0 - b0;
     }
-    im[px] = 0;
-    for (std::uint32_t j = 1; j <= m_; ++j) {
-      // b_j / c_j as b_j · (1/c_j), written out (std::complex division is the slow, inf-aware one).
-      const float br = mean_.re[j * n + px], bi = mean_.im[j * n + px];
-      const float cr = inverse_re_[j * n + px], ci = inverse_im_[j * n + px];
-      const float out_re = br * cr - bi * ci, out_im = br * ci + bi * cr;
-      re[j * n + px] = out_re;
-      im[j * n + px] = out_im;
-      ok_values &= std::isfinite(out_re) && std::isfinite(out_im);
+  }
+  std::fill_n(im, n, 0.0f);
+  for (std::uint32_t j = 1; j <= m_; ++j) {
+    // b_j / c_j as b_j · (1/c_j), written out (std::complex division is the slow, inf-aware one).
+    const float* br = mre + j * n;
+    const float* bi = mim + j * n;
+    const float* cr = inverse_re_.data() + j * n;
+    const float* ci = inverse_im_.data() + j * n;
+    float* ore = re + j * n;
+    float* oim = im + j * n;
+    for (std::size_t px = 0; px < n; ++px) {
+      const float out_re = br[px] * cr[px] - bi[px] * ci[px];
+      const float out_im = br[px] * ci[px] + bi[px] * cr[px];
+      ore[px] = out_re;
+      oim[px] = out_im;
+      check[px] += (out_re - out_re) + (out_im - out_im);
     }
-    if (all_rejected || !ok_values) {
-      for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
-      if (!all_rejected) st = code(PixelStatus::invalid_measurement);
-    }
-    status_[px] = st;
+  }
+  std::uint32_t zeroed = 0;  // pixels whose moments are written as 0 (non-finite or outlier)
+  for (std::size_t px = 0; px < n; ++px) {
+    const bool bad = !(check[px] == 0.0f);
+    std::uint8_t st = code(PixelStatus::ok);
+    if (all_rejected)
+      st = code(PixelStatus::outlier);
+    else if (bad)
+      st = code(PixelStatus::invalid_measurement);
+    else if (saturated[px])
+      st = code(PixelStatus::saturated);
+    zeroed += std::uint32_t(all_rejected || bad);
+    status[px] = st;
     valid_[px] = st == code(PixelStatus::ok);
   }
+  if (zeroed > 0)
+    for (std::size_t px = 0; px < n; ++px)
+      if (all_rejected || !(check[px] == 0.0f))
+        for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
 
   // Step 4: smoothing over the valid pixels (b_0 too when it was measured).
   if (config_.smoothing_sigma_px > 0 && !all_rejected) {
@@ -169,69 +191,72 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     }
   }
 
-  // Steps 5–6: estimate b_0, no-signal test, biasing in tiles.
+  // Steps 5–6: estimate b_0, no-signal test, biasing in blocks of kFastBiasLanes pixels.
   const int m = int(m_);
-  std::size_t tile = 0;
+  const FastBiasParams bias_params{.relative_epsilon = config_.relative_bias,
+                                   .mode = config_.bias_mode};
+  FastBiasBlock& block = bias_block_;
+  std::array<std::uint32_t, kFastBiasLanes> block_pixel{};
+  int lanes = 0;
   const auto flush = [&]() noexcept {
-    if (tile == 0) return;
-    const std::span<std::array<Cf, core::kMaxSize>> pixels(bias_pixels_.data(), tile);
-    const std::span<core::BiasResult<float>> results(bias_results_.data(), tile);
-    core::bias_batch(m, pixels, config_.relative_bias, config_.bias_mode, results);
-    for (std::size_t i = 0; i < tile; ++i) {
-      const std::uint32_t px = bias_index_[i];
-      bool ok_values = true;
-      for (int j = 0; j <= m; ++j) ok_values &= finite(pixels[i][j]);
-      if (!ok_values) {
-        status_[px] = code(PixelStatus::invalid_measurement);
-        for (int j = 0; j <= m; ++j) re[j * n + px] = im[j * n + px] = 0;
-        continue;
-      }
-      if (results[i].changed) {
-        status_[px] = code(PixelStatus::biased);
-        for (int j = 0; j <= m; ++j) {
-          re[j * n + px] = pixels[i][j].real();
-          im[j * n + px] = j == 0 ? 0.0f : pixels[i][j].imag();
-        }
+    if (lanes == 0) return;
+    const FastBiasLanes r = fast_bias_block(m, block, lanes, bias_params);
+    for (int l = 0; l < lanes; ++l) {
+      if (!(r.changed >> l & 1u)) continue;
+      const std::uint32_t px = block_pixel[l];
+      status[px] = code(PixelStatus::biased);
+      for (int j = 0; j <= m; ++j) {
+        re[j * n + px] = block.re[j][l];
+        im[j * n + px] = j == 0 ? 0.0f : block.im[j][l];
       }
     }
-    tile = 0;
+    lanes = 0;
   };
   for (std::size_t px = 0; px < n; ++px) {
-    if (status_[px] != code(PixelStatus::ok)) continue;
-    std::array<Cf, core::kMaxSize> b{};
-    for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
+    if (status[px] != code(PixelStatus::ok)) continue;
     if (estimated) {
+      std::array<Cf, core::kMaxSize> b{};
+      for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
       re[px] = core::estimate_b0<float>(std::span(b.data(), m + 1), config_.relative_bias);
-      b[0] = re[px];
     }
-    if (!(re[px] > config_.min_b0_signal) || !std::isfinite(re[px])) {
-      status_[px] = code(PixelStatus::no_signal);
-      if (!std::isfinite(re[px])) re[px] = 0;
+    const float b0 = re[px];
+    if (!(b0 > config_.min_b0_signal) || !std::isfinite(b0)) {
+      status[px] = code(PixelStatus::no_signal);
+      if (!std::isfinite(b0)) re[px] = 0;
       continue;
     }
     if (config_.apply_bias) {
-      bias_pixels_[tile] = b;
-      bias_index_[tile] = std::uint32_t(px);
-      if (++tile == kBiasTile) flush();
+      for (int j = 0; j <= m; ++j) {
+        block.re[j][lanes] = re[j * n + px];
+        block.im[j][lanes] = im[j * n + px];
+      }
+      block_pixel[lanes] = std::uint32_t(px);
+      if (++lanes == kFastBiasLanes) flush();
     } else {
       // Prop. 1 without repair: indefinite beyond rounding → invalid_measurement.
+      std::array<Cf, core::kMaxSize> b{};
+      for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
       const auto eig = core::min_eigen<float>(std::span<const Cf>(b.data(), m + 1));
-      if (!(eig.lambda >= -1e-5f * eig.scale)) status_[px] = code(PixelStatus::invalid_measurement);
+      if (!(eig.lambda >= -1e-5f * eig.scale)) status[px] = code(PixelStatus::invalid_measurement);
     }
   }
   flush();
 
-  // Step 7: the output statuses and the last NaN guard.
+  // Step 7: the output statuses and the last NaN guard (smoothing and biasing of finite values
+  // stay finite; this catches overflow).
+  std::fill_n(check, n, 0.0f);
+  for (std::uint32_t j = 0; j <= m_; ++j) {
+    const float* r = re + j * n;
+    const float* i = im + j * n;
+    for (std::size_t px = 0; px < n; ++px) check[px] += (r[px] - r[px]) + (i[px] - i[px]);
+  }
   for (std::size_t px = 0; px < n; ++px) {
-    bool ok_values = true;
-    for (std::uint32_t j = 0; j <= m_; ++j)
-      ok_values &= std::isfinite(re[j * n + px]) && std::isfinite(im[j * n + px]);
-    if (!ok_values) {
+    if (!(check[px] == 0.0f)) {
       for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
-      status_[px] = code(PixelStatus::invalid_measurement);
+      status[px] = code(PixelStatus::invalid_measurement);
     }
-    out.status[px] = status_[px];
-    ++statistics_.status_counts[status_[px]];
+    out.status[px] = status[px];
+    ++statistics_.status_counts[status[px]];
   }
 }
 

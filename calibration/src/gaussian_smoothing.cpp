@@ -37,14 +37,25 @@ void GaussianSmoother::convolve(const float* src, float* dst) noexcept {
   const int w = int(width_), h = int(height_), r = radius_;
   const float* g = kernel_.data() + r;  // g[k], k = −r..r
   float* tmp = row_pass_.data();
+  // Horizontal: the border columns with the clipped kernel, the interior k-outer so the x loop
+  // vectorises; both add the terms in ascending k, so the sums are the same bit for bit.
+  const int interior_begin = std::min(r, w), interior_end = std::max(interior_begin, w - r);
+  const auto border = [&](const float* in, float* out, int x) noexcept {
+    const int lo = std::max(-r, -x), hi = std::min(r, w - 1 - x);
+    float s = 0;
+    for (int k = lo; k <= hi; ++k) s += g[k] * in[x + k];
+    out[x] = s;
+  };
   for (int y = 0; y < h; ++y) {
     const float* in = src + std::size_t(y) * w;
     float* out = tmp + std::size_t(y) * w;
-    for (int x = 0; x < w; ++x) {
-      const int lo = std::max(-r, -x), hi = std::min(r, w - 1 - x);
-      float s = 0;
-      for (int k = lo; k <= hi; ++k) s += g[k] * in[x + k];
-      out[x] = s;
+    for (int x = 0; x < interior_begin; ++x) border(in, out, x);
+    for (int x = interior_end; x < w; ++x) border(in, out, x);
+    std::fill(out + interior_begin, out + interior_end, 0.0f);
+    for (int k = -r; k <= r; ++k) {
+      const float gk = g[k];
+      const float* shifted = in + k;
+      for (int x = interior_begin; x < interior_end; ++x) out[x] += gk * shifted[x];
     }
   }
   for (int y = 0; y < h; ++y) {

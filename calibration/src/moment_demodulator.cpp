@@ -68,13 +68,14 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
     for (std::size_t k = 0; k < g.quads.size(); ++k) {
       const std::uint16_t* in = image(g.quads[k]);
       const float wa = g.ambient_weights[k], wr = g.real_weights[k], wi = g.imag_weights[k];
+      // One pass per quad image: the weighted sums and the saturation mark.
       for (std::size_t p = 0; p < n; ++p) {
         const float v = float(in[p]);
         ambient[p] += wa * v;
         re[p] += wr * v;
         im[p] += wi * v;
+        saturated[p] |= std::uint8_t(in[p] >= saturation);
       }
-      mark_saturated(g.quads[k]);
     }
   }
   if (plan_.zeroth == ZerothMoment::unmodulated) {

@@ -6,7 +6,7 @@
 //      phase of the scene's paths does not shrink to first order);
 //   4. optional masked Gaussian smoothing (σ default 0.6 px) over valid pixels;
 //   5. b_0 estimated (Sec. 4.3, core::estimate_b0) when the plan or config says so;
-//   6. validity check and biasing (Prop. 1, Sec. 4.3: core::bias_batch, λ_min ≥ ε·b_0);
+//   6. validity check and biasing (Prop. 1, Sec. 4.3: fast_bias.hpp, λ_min ≥ (1+1e-4)·ε·b_0);
 //   7. per-pixel status; never a NaN: a non-finite result is written as 0 with
 //      invalid_measurement.
 // Status precedence per pixel: outlier (every take rejected) > saturated (a bucket of a kept take
@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "tofpipe/calibration/calibration_table.hpp"
+#include "tofpipe/calibration/fast_bias.hpp"
 #include "tofpipe/calibration/gaussian_smoothing.hpp"
 #include "tofpipe/calibration/moment_demodulator.hpp"
 #include "tofpipe/calibration/take_averager.hpp"
@@ -86,8 +87,6 @@ class CalibrationPipeline {
  private:
   void calibrate(msgs::MomentFrame& out) noexcept;
 
-  static constexpr std::size_t kBiasTile = 256;  // pixels per bias_batch call
-
   CalibrationConfig config_;
   CalibrationTable table_;
   MomentDemodulator demodulator_;
@@ -99,9 +98,8 @@ class CalibrationPipeline {
   std::vector<float> inverse_re_, inverse_im_;
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> valid_;
-  std::vector<std::array<core::Complex<float>, core::kMaxSize>> bias_pixels_;
-  std::vector<core::BiasResult<float>> bias_results_;
-  std::vector<std::uint32_t> bias_index_;
+  std::vector<float> check_;  // per pixel: 0 iff its moments are finite (scratch)
+  FastBiasBlock bias_block_;
   std::uint32_t m_ = 0;
   std::uint32_t collected_ = 0;
   std::uint64_t output_sequence_ = 0;
