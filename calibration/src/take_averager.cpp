@@ -10,14 +10,42 @@
 namespace tofpipe::calibration {
 namespace {
 
-// Median of values[0..n) (reorders them); even n: mean of the two middle values.
-float median(float* values, std::uint32_t n) noexcept {
-  const std::uint32_t half = n / 2;
-  std::nth_element(values, values + half, values + n);
-  const float upper = values[half];
-  if (n % 2 == 1) return upper;
-  const float lower = *std::max_element(values, values + half);
-  return 0.5f * (lower + upper);
+constexpr std::size_t kChunk = 64;  // pixels per step of pass 1
+using Chunk = std::array<std::array<float, kChunk>, kMaxTakes>;
+
+// Sorts rows[0..count) per pixel column c < c_count: odd–even transposition (count rounds of
+// compare–exchange of neighbouring rows; min/max per column, which vectorises over c).
+void sort_network(Chunk& rows, std::uint32_t count, std::size_t c_count) noexcept {
+  for (std::uint32_t round = 0; round < count; ++round)
+    for (std::uint32_t i = round & 1u; i + 1 < count; i += 2) {
+      float* a = rows[i].data();
+      float* b = rows[i + 1].data();
+      for (std::size_t c = 0; c < c_count; ++c) {
+        const float lo = std::min(a[c], b[c]), hi = std::max(a[c], b[c]);
+        a[c] = lo;
+        b[c] = hi;
+      }
+    }
+}
+
+// Median of sorted rows per column; even count: mean of the two middle values.
+void median_sorted(const Chunk& rows, std::uint32_t count, std::size_t c_count,
+                   std::array<float, kChunk>& out) noexcept {
+  const std::uint32_t half = count / 2;
+  for (std::size_t c = 0; c < c_count; ++c)
+    out[c] = count % 2 == 1 ? rows[half][c] : 0.5f * (rows[half - 1][c] + rows[half][c]);
+}
+
+// Per-pixel median over the takes of one component plane (re or im) at offset `at`.
+void median_of(std::span<const DemodulatedFrame> takes, std::uint32_t count, std::size_t c_count,
+               std::size_t at, std::vector<float> DemodulatedFrame::*plane, Chunk& scratch,
+               std::array<float, kChunk>& out) noexcept {
+  for (std::uint32_t t = 0; t < count; ++t) {
+    const float* v = (takes[t].*plane).data() + at;
+    std::copy(v, v + c_count, scratch[t].data());
+  }
+  sort_network(scratch, count, c_count);
+  median_sorted(scratch, count, c_count, out);
 }
 
 bool sized_for(const DemodulatedFrame& f, std::uint32_t w, std::uint32_t h,
@@ -63,43 +91,62 @@ bool TakeAverager::average(std::span<const DemodulatedFrame> takes, DemodulatedF
   rejection.takes = count;
 
   // Pass 1: votes of every signal pixel (only with ≥ 3 takes can the median tell them apart).
+  // Chunks of kChunk pixels, each step a loop over the chunk's pixels (vectorises): medians by an
+  // odd–even transposition sorting network over the takes (exact order statistics, so the same
+  // medians as nth_element), distances accumulated component by component in the same order.
   if (count >= 3) {
     std::array<std::uint32_t, kMaxTakes> votes{};
     std::uint32_t voting = 0;
     const float kappa2 = params_.outlier_threshold * params_.outlier_threshold;
-    std::array<float, kMaxTakes> scratch{};
-    std::array<float, kMaxTakes> distance{};
-    std::array<float, 2 * (msgs::Limits::MAX_ORDER + 1)> med{};
-    for (std::size_t p = 0; p < n; ++p) {
-      bool any_saturated = false;
-      for (const auto& t : takes) any_saturated |= t.saturated[p] != 0;
-      if (any_saturated) continue;
-      float scale2 = 0;
-      for (std::uint32_t j = 0; j < moments; ++j) {
-        const std::size_t at = j * n + p;
-        for (std::uint32_t t = 0; t < count; ++t) scratch[t] = takes[t].re[at];
-        med[2 * j] = median(scratch.data(), count);
-        for (std::uint32_t t = 0; t < count; ++t) scratch[t] = takes[t].im[at];
-        med[2 * j + 1] = median(scratch.data(), count);
-        scale2 = std::max(scale2, med[2 * j] * med[2 * j] + med[2 * j + 1] * med[2 * j + 1]);
-      }
-      if (!(scale2 >= params_.min_signal * params_.min_signal) || !(scale2 > 0)) continue;
+    const float min_signal2 = params_.min_signal * params_.min_signal;
+    alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> sorted;
+    alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> distance;
+    alignas(64) std::array<float, kChunk> median_re, median_im, scale2, typical;
+    alignas(64) std::array<std::uint8_t, kChunk> any_saturated;
+    for (std::size_t first = 0; first < n; first += kChunk) {
+      const std::size_t c_count = std::min<std::size_t>(kChunk, n - first);
+      any_saturated.fill(0);
+      scale2.fill(0.0f);
       for (std::uint32_t t = 0; t < count; ++t) {
-        float d = 0;
-        for (std::uint32_t j = 0; j < moments; ++j) {
-          const std::size_t at = j * n + p;
-          const float dr = takes[t].re[at] - med[2 * j];
-          const float di = takes[t].im[at] - med[2 * j + 1];
-          d += dr * dr + di * di;
-        }
-        distance[t] = d;
-        scratch[t] = d;
+        const std::uint8_t* sat = takes[t].saturated.data() + first;
+        for (std::size_t c = 0; c < c_count; ++c) any_saturated[c] |= sat[c];
+        distance[t].fill(0.0f);
       }
-      const float typical = std::max(median(scratch.data(), count), 1e-12f * scale2);
-      if (!std::isfinite(typical)) continue;
-      ++voting;
-      for (std::uint32_t t = 0; t < count; ++t)
-        votes[t] += std::uint32_t(!(distance[t] <= kappa2 * typical));
+      for (std::uint32_t j = 0; j < moments; ++j) {
+        const std::size_t at = j * n + first;
+        median_of(takes, count, c_count, at, &DemodulatedFrame::re, sorted, median_re);
+        median_of(takes, count, c_count, at, &DemodulatedFrame::im, sorted, median_im);
+        for (std::size_t c = 0; c < c_count; ++c)
+          scale2[c] =
+              std::max(scale2[c], median_re[c] * median_re[c] + median_im[c] * median_im[c]);
+        for (std::uint32_t t = 0; t < count; ++t) {
+          const float* re = takes[t].re.data() + at;
+          const float* im = takes[t].im.data() + at;
+          float* d = distance[t].data();
+          for (std::size_t c = 0; c < c_count; ++c) {
+            const float dr = re[c] - median_re[c];
+            const float di = im[c] - median_im[c];
+            d[c] += dr * dr + di * di;
+          }
+        }
+      }
+      for (std::uint32_t t = 0; t < count; ++t) sorted[t] = distance[t];
+      sort_network(sorted, count, c_count);
+      median_sorted(sorted, count, c_count, typical);
+      for (std::size_t c = 0; c < c_count; ++c) {
+        typical[c] = std::max(typical[c], 1e-12f * scale2[c]);
+        // Only pixels with signal vote (no saturated take there, max_j |med_j| ≥ min_signal).
+        const bool votes_here = !any_saturated[c] && scale2[c] >= min_signal2 && scale2[c] > 0 &&
+                                std::isfinite(typical[c]);
+        any_saturated[c] = votes_here;  // reused: 1 = this pixel votes
+      }
+      for (std::size_t c = 0; c < c_count; ++c) voting += any_saturated[c];
+      for (std::uint32_t t = 0; t < count; ++t) {
+        std::uint32_t v = 0;
+        for (std::size_t c = 0; c < c_count; ++c)
+          v += std::uint32_t(any_saturated[c] && !(distance[t][c] <= kappa2 * typical[c]));
+        votes[t] += v;
+      }
     }
     rejection.voting_pixels = voting;
     for (std::uint32_t t = 0; t < count && voting > 0; ++t) {
