@@ -38,6 +38,14 @@ if(TARGET tofpipe::range_evaluation AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/evalu
   list(APPEND TOFPIPE_CLI_LIBS tofpipe::range_evaluation)
   set(TOFPIPE_CLI_HAS_EVALUATE 1)
 endif()
+# `tofpipe bench` (bench_command.cpp, on tofpipe::bench_suite from bench/suite, added after tools/).
+if(TARGET tofpipe::range AND TARGET tofpipe::sim AND TARGET tofpipe::calibration AND
+   EXISTS ${PROJECT_SOURCE_DIR}/bench/suite/CMakeLists.txt AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_command.cpp)
+  list(APPEND TOFPIPE_CLI_SOURCES bench_command.cpp)
+  list(APPEND TOFPIPE_CLI_LIBS tofpipe::bench_suite tofpipe::sim)
+  set(TOFPIPE_CLI_HAS_BENCH 1)
+endif()
 tofpipe_executable(tofpipe SOURCES ${TOFPIPE_CLI_SOURCES} LIBS ${TOFPIPE_CLI_LIBS})
 if(TOFPIPE_CLI_HAS_SIM)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_SIM=1
@@ -51,6 +59,10 @@ if(TOFPIPE_CLI_HAS_CALIBRATE)
 endif()
 if(TOFPIPE_CLI_HAS_EVALUATE)
   target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_EVALUATE=1)
+endif()
+if(TOFPIPE_CLI_HAS_BENCH)
+  # (TOFPIPE_SOURCE_DIR comes with TOFPIPE_CLI_HAS_SIM, which bench needs.)
+  target_compile_definitions(tofpipe PRIVATE TOFPIPE_CLI_HAS_BENCH=1)
 endif()
 set_target_properties(tofpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 # `tofpipe moments` test (engineer C): the command body through a CLI::App, no main needed.

@@ -22,6 +22,9 @@
 #ifdef TOFPIPE_CLI_HAS_CALIBRATE
 #include "calibrate_command.hpp"
 #endif
+#ifdef TOFPIPE_CLI_HAS_BENCH
+#include "bench_command.hpp"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -46,6 +49,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef TOFPIPE_CLI_HAS_CALIBRATE
   tofpipe::cli::add_calibrate_command(app);
+#endif
+#ifdef TOFPIPE_CLI_HAS_BENCH
+  tofpipe::cli::add_bench_command(app);
 #endif
   try {
     app.parse(argc, argv);
