@@ -265,6 +265,7 @@ def chart_pareto(run, scene, charts):
         x = [r["pixels_per_s_all"] for r in mine]
         y = [r["all_mae_m"] * CM_PER_M for r in mine]
         ax.scatter(x, y, color=colour, marker=marker, s=36, zorder=3)
+        ax.plot(x, y, color=colour, lw=0.8, alpha=0.35, zorder=1)  # this method's points in m order
         for r, xi, yi in zip(mine, x, y):
             # A low valid share makes a low MAE cheap: say so next to the point.
             valid = r["valid_fraction"]
@@ -749,10 +750,15 @@ def chart_sparse_vs_diffuse(run, charts):
         for mt in metrics
         if any(r[mt[0]] is not None for r in run.results if r["method"] in COMPARED)
     ]
+    # Side by side for a few scenes; one metric per row when the scenes make each panel wide.
+    panel_width = max(5.0, 1.5 * len(scenes) + 1.5)
+    stacked = len(scenes) > 3
     fig, axes = plt.subplots(
-        1,
-        len(metrics),
-        figsize=(max(5, 1.6 * len(scenes) + 1.5) * len(metrics), 4.8),
+        len(metrics) if stacked else 1,
+        1 if stacked else len(metrics),
+        figsize=(panel_width, 3.6 * len(metrics) + 0.8)
+        if stacked
+        else (panel_width * len(metrics), 4.8),
         squeeze=False,
     )
     width = 0.8 / len(COMPARED)
@@ -760,7 +766,7 @@ def chart_sparse_vs_diffuse(run, charts):
     for si, scene in enumerate(scenes):
         m, f, snr = comparison_config(run, scene)
         labels.append(f"{scene}\n{run.scene_kind(scene)}, m={m}\n{f / 1e6:g} MHz")
-    for ax, (key, ylabel, scale) in zip(axes[0], metrics):
+    for ax, (key, ylabel, scale) in zip(axes.flat, metrics):
         for mi, method in enumerate(COMPARED):
             colour, _ = method_style(method)
             xs, ys = [], []

@@ -317,13 +317,41 @@ def stability_section(run):
             finite = grid[grid == grid]
             mean = f"{finite.mean():.2f}" if finite.size else "–"
             body.append([method, m, mhz(f), f"{z:g}"] + cells + [mean])
+        body_findings = _stability_findings(panels, ys, ylabel)
         title = (
             "separation × SNR (limit per SNR)"
             if map_name == "separation_snr"
             else "relative strength × separation (limit per a2/a1)"
         )
-        parts.append(f"### {title}\n\n" + table(header, body) + "\n")
+        parts.append(f"### {title}\n\n{body_findings}" + table(header, body) + "\n")
     return "\n".join(parts)
+
+
+def _stability_findings(panels, ys, ylabel):
+    """One bullet per extreme of the y axis (lowest, highest): who resolves the closest returns."""
+    lines = []
+    for y in sorted({ys[0], ys[-1]}):
+        limits = []
+        for method, m, f, z, xs, yvals, grid in panels:
+            if y in yvals:
+                success = list(grid[yvals.index(y)])
+                pairs = [(x, s) for x, s in zip(xs, success) if s == s]
+                limit = charts_mod.resolution_limit(
+                    [p[0] for p in pairs], [p[1] for p in pairs], RESOLVE_RATE
+                )
+                limits.append((limit, f"{method} (m={m})"))
+        reached = sorted((lim, name) for lim, name in limits if lim is not None)
+        never = [name for lim, name in limits if lim is None]
+        if reached:
+            best = [name for lim, name in reached if lim == reached[0][0]]
+            text = f"- {ylabel} {y:g}: closest resolved separation {reached[0][0] * 100:.3g} cm by "
+            text += ", ".join(best)
+        else:
+            text = f"- {ylabel} {y:g}: no method reaches {RESOLVE_RATE:.0%} success"
+        if never and reached:
+            text += f"; never {RESOLVE_RATE:.0%}: " + ", ".join(never)
+        lines.append(text + ".")
+    return "\n".join(lines) + "\n\n" if lines else ""
 
 
 def _chart_order(name):

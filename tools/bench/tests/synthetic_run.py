@@ -50,9 +50,22 @@ def _write_csv(path, header, rows):
             w.writerow([_fmt(r[h]) for h in header])
 
 
+# Per-method synthetic cost [ns per pixel per m] and two-return resolution [m].
+COST_NS = {"naive": 5.0, "two_frequency": 8.0, "two_dirac": 12.0, "mese": 180.0}
+COST_NS.update({"pisarenko": 90.0, "adaptive": 120.0})
+RESOLVE_M = {"naive": 10.0, "two_frequency": 5.0, "two_dirac": 0.3, "mese": 0.12}
+RESOLVE_M.update({"pisarenko": 0.05, "adaptive": 0.06})
+
+
 def _mae(kind, method, m, snr):
     # Noise part falls as 1/SNR; the model-mismatch floor depends on scene kind and method.
     floor = {
+        ("sparse", "naive"): 0.3,
+        ("diffuse", "naive"): 0.5,
+        ("sparse", "two_frequency"): 0.1,
+        ("diffuse", "two_frequency"): 0.2,
+        ("sparse", "two_dirac"): 0.004,
+        ("diffuse", "two_dirac"): 0.02,
         ("sparse", "pisarenko"): 0.002,
         ("sparse", "mese"): 0.008,
         ("sparse", "adaptive"): 0.0025,
@@ -78,7 +91,7 @@ def make_run(directory):
                 for f, level in configs:
                     snr = SCENE_SNR if level == "scene" else level
                     mae = _mae(kind, method, m, snr) * (1.3 if f == OFF_SCHEDULE[1] else 1.0)
-                    cost_ns = {"mese": 180.0, "pisarenko": 90.0, "adaptive": 120.0}[method] * m
+                    cost_ns = COST_NS[method] * m
                     adaptive = method == "adaptive"
                     sparse_share = 0.7 if kind == "sparse" else 0.1
                     row = {
@@ -157,7 +170,7 @@ def make_run(directory):
     stability = []
     separations = [0.02, 0.05, 0.1, 0.2, 0.4]
     for method in METHODS:
-        resolve = {"mese": 0.12, "pisarenko": 0.05, "adaptive": 0.06}[method]
+        resolve = RESOLVE_M[method]
         for snr in SNRS:
             for sep in separations:
                 rate = float(np.clip((sep / resolve) * (snr / 30.0) ** 0.3 - 0.3, 0, 1))
