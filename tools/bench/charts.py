@@ -838,7 +838,7 @@ def chart_error_maps(run, scenes, charts):
                 ax.set_xlabel(f"MAE {mae:.3g} cm, {valid.mean():.0%} valid", fontsize=7)
             ax.set_title(f"{scene} ({run.scene_kind(scene)}), m={m}: {method}", fontsize=8)
     if image is not None:
-        cbar = fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.8, extend="max")
+        cbar = fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.6, aspect=30, extend="max")
         cbar.set_label(f"|range error| [cm], clipped at {clip_cm:g} cm; light blue = invalid")
     fig.suptitle("Per-pixel |range error| of Pisarenko, MESE and adaptive on each scene")
     charts.save(
