@@ -173,12 +173,14 @@ SimFixture& sim_fixture(std::uint32_t m, double frequency_hz) {
   return *f;
 }
 
-// Args: m, base frequency [MHz], takes per output frame. Time per output frame.
+// Args: m, base frequency [MHz], takes per output frame, threads. Time per output frame (CPU
+// time: the calling thread's only, so with threads > 1 compare the wall time).
 void BM_SimFrame(benchmark::State& state) {
   const auto m = std::uint32_t(state.range(0));
   auto& f = sim_fixture(m, double(state.range(1)) * 1e6);
   CalibrationConfig config;
   config.takes = std::uint32_t(state.range(2));
+  config.threads = std::uint32_t(state.range(3));
   CalibrationPipeline pipeline;
   pipeline.prepare(config, f.table, f.quads, kW, kH);
   auto out = std::make_unique<msgs::MomentFrame>();
@@ -193,10 +195,12 @@ void BM_SimFrame(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kW * kH);
 }
 BENCHMARK(BM_SimFrame)
-    ->Args({3, 23, 1})
-    ->Args({3, 23, 4})
-    ->Args({4, 16, 1})
-    ->Args({4, 16, 4})
+    ->Args({3, 23, 1, 1})
+    ->Args({3, 23, 4, 1})
+    ->Args({4, 16, 1, 1})
+    ->Args({4, 16, 4, 1})
+    ->Args({3, 23, 1, 2})
+    ->Args({4, 16, 1, 2})
     ->Unit(benchmark::kMillisecond);
 
 // The pixels the pipeline hands to the biasing (status ok after smoothing; m, f as BM_SimFrame,

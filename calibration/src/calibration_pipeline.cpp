@@ -33,6 +33,9 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   if (!(config.relative_bias > 0.0f && config.relative_bias < 1.0f))
     throw std::invalid_argument(
         fmt::format("calibration: relative_bias {} outside (0, 1)", config.relative_bias));
+  if (config.threads < 1 || config.threads > kMaxThreads)
+    throw std::invalid_argument(
+        fmt::format("calibration: threads {} outside 1..{}", config.threads, kMaxThreads));
   if (!(config.min_b0_signal >= 0.0f) || !std::isfinite(config.min_b0_signal))
     throw std::invalid_argument(
         fmt::format("calibration: min_b0_signal {} must be finite and >= 0", config.min_b0_signal));
@@ -78,6 +81,10 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   valid_.assign(n, 0);
   if (config.smoothing_sigma_px > 0) smoother_.prepare(width, height, config.smoothing_sigma_px);
   check_.assign(n, 0.0f);
+  const std::uint32_t bands = std::min(config.threads, height);
+  bias_blocks_.assign(bands, FastBiasBlock{});
+  pool_.reset();
+  if (bands > 1) pool_ = std::make_unique<BandPool>(bands);
   collected_ = 0;
   output_sequence_ = 0;
   statistics_ = {};
@@ -191,11 +198,52 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     }
   }
 
+  // Steps 5–6 in row bands (BandPool: band 0 here, the others on the workers). Every pixel's
+  // result depends on that pixel only (fast_bias lanes are independent), so the output is the
+  // same bit for bit for any number of bands.
+  frame_re_ = re;
+  frame_im_ = im;
+  if (pool_)
+    pool_->run(
+        [](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
+          static_cast<CalibrationPipeline*>(self)->bias_band(band, bands);
+        },
+        this);
+  else
+    bias_band(0, 1);
+
+  // Step 7: the output statuses and the last NaN guard (smoothing and biasing of finite values
+  // stay finite; this catches overflow).
+  std::fill_n(check, n, 0.0f);
+  for (std::uint32_t j = 0; j <= m_; ++j) {
+    const float* r = re + j * n;
+    const float* i = im + j * n;
+    for (std::size_t px = 0; px < n; ++px) check[px] += (r[px] - r[px]) + (i[px] - i[px]);
+  }
+  for (std::size_t px = 0; px < n; ++px) {
+    if (!(check[px] == 0.0f)) {
+      for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
+      status[px] = code(PixelStatus::invalid_measurement);
+    }
+    out.status[px] = status[px];
+    ++statistics_.status_counts[status[px]];
+  }
+}
+
+void CalibrationPipeline::bias_band(std::uint32_t band, std::uint32_t bands) noexcept {
+  const MomentPlan& p = demodulator_.plan();
+  const std::size_t n = p.pixel_count();
+  const bool estimated = config_.b0 == B0Mode::estimated;
+  float* re = frame_re_;
+  float* im = frame_im_;
+  std::uint8_t* status = status_.data();
+  const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
+  const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
   // Steps 5–6: estimate b_0, no-signal test, biasing in blocks of kFastBiasLanes pixels.
   const int m = int(m_);
   const FastBiasParams bias_params{.relative_epsilon = config_.relative_bias,
                                    .mode = config_.bias_mode};
-  FastBiasBlock& block = bias_block_;
+  FastBiasBlock& block = bias_blocks_[band];
   std::array<std::uint32_t, kFastBiasLanes> block_pixel{};
   int lanes = 0;
   const auto flush = [&]() noexcept {
@@ -212,7 +260,7 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     }
     lanes = 0;
   };
-  for (std::size_t px = 0; px < n; ++px) {
+  for (std::size_t px = first; px < last; ++px) {
     if (status[px] != code(PixelStatus::ok)) continue;
     if (estimated) {
       std::array<Cf, core::kMaxSize> b{};
@@ -241,23 +289,6 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     }
   }
   flush();
-
-  // Step 7: the output statuses and the last NaN guard (smoothing and biasing of finite values
-  // stay finite; this catches overflow).
-  std::fill_n(check, n, 0.0f);
-  for (std::uint32_t j = 0; j <= m_; ++j) {
-    const float* r = re + j * n;
-    const float* i = im + j * n;
-    for (std::size_t px = 0; px < n; ++px) check[px] += (r[px] - r[px]) + (i[px] - i[px]);
-  }
-  for (std::size_t px = 0; px < n; ++px) {
-    if (!(check[px] == 0.0f)) {
-      for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
-      status[px] = code(PixelStatus::invalid_measurement);
-    }
-    out.status[px] = status[px];
-    ++statistics_.status_counts[status[px]];
-  }
 }
 
 }  // namespace tofpipe::calibration

@@ -9,6 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <cmath>
 
 #include "../../core/tests/allocation_counter.hpp"
@@ -279,11 +281,40 @@ TEST(CalibrationPipeline, SmoothingAConstantSceneChangesNothingAndSkipsSaturated
   }
 }
 
+TEST(CalibrationPipeline, AnyNumberOfThreadsGivesTheSameBits) {
+  for (const B0Mode b0 : {B0Mode::measured, B0Mode::estimated}) {
+    const Sensor s = make_sensor(b0 == B0Mode::estimated ? ZerothMoment::estimated
+                                                         : ZerothMoment::low_frequency);
+    const auto scene = make_scene(s, 3);
+    std::vector<Output> outputs;
+    for (std::uint32_t threads : {1u, 2u, 3u, 12u}) {
+      CalibrationConfig config = config_for(b0, 1);
+      config.smoothing_sigma_px = 0.6f;
+      config.threads = threads;
+      CalibrationPipeline pipeline;
+      pipeline.prepare(config, s.table, s.quads, kW, kH);
+      outputs.push_back(run(pipeline, s, scene, {0}));
+    }
+    const std::size_t n = std::size_t(kW) * kH;
+    std::size_t biased = 0;
+    for (std::size_t p = 0; p < n; ++p) biased += outputs[0].status(p) == PixelStatus::biased;
+    EXPECT_GT(biased, 0u);  // the band-parallel step really ran
+    for (std::size_t k = 1; k < outputs.size(); ++k) {
+      const auto& a = *outputs[0].frame;
+      const auto& b = *outputs[k].frame;
+      EXPECT_EQ(std::memcmp(a.status.data(), b.status.data(), n), 0) << k;
+      EXPECT_EQ(std::memcmp(a.moments_re.data(), b.moments_re.data(), (kM + 1) * n * 4), 0) << k;
+      EXPECT_EQ(std::memcmp(a.moments_im.data(), b.moments_im.data(), (kM + 1) * n * 4), 0) << k;
+    }
+  }
+}
+
 TEST(CalibrationPipeline, PushAllocatesNothing) {
   const Sensor s = make_sensor(ZerothMoment::low_frequency);
   const auto scene = make_scene(s, 3);
   CalibrationConfig config = config_for(B0Mode::measured, 3);
   config.smoothing_sigma_px = 0.6f;
+  config.threads = 2;  // the band workers are started in prepare, not per frame
   CalibrationPipeline pipeline;
   pipeline.prepare(config, s.table, s.quads, kW, kH);
   auto raw = testing::make_raw();
@@ -331,6 +362,9 @@ TEST(CalibrationPipeline, PrepareRejectsBadConfigurationsClearly) {
   CalibrationConfig c = config_for(B0Mode::measured);
   c.takes = 0;
   EXPECT_THAT(error(c, s.table, s.quads), HasSubstr("takes 0 outside 1..64"));
+  c = config_for(B0Mode::measured);
+  c.threads = 0;
+  EXPECT_THAT(error(c, s.table, s.quads), HasSubstr("threads 0 outside 1..16"));
   c = config_for(B0Mode::measured);
   c.smoothing_sigma_px = -1;
   EXPECT_THAT(error(c, s.table, s.quads), HasSubstr("smoothing_sigma_px -1"));

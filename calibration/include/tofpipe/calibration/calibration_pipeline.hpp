@@ -17,9 +17,11 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
+#include "tofpipe/calibration/band_pool.hpp"
 #include "tofpipe/calibration/calibration_table.hpp"
 #include "tofpipe/calibration/fast_bias.hpp"
 #include "tofpipe/calibration/gaussian_smoothing.hpp"
@@ -47,7 +49,11 @@ struct CalibrationConfig {
   float relative_bias = float(core::kDefaultRelativeBias);  ///< ε / b_0 (Sec. 6: 4e-3)
   core::BiasMode bias_mode = core::BiasMode::raise_b0;
   float min_b0_signal = 1.0f;  ///< b_0 at or below this is no_signal [DN]
+  /// Threads for the biasing step (row bands; 1 = the caller's only). Same output for any value.
+  std::uint32_t threads = 1;
 };
+
+inline constexpr std::uint32_t kMaxThreads = 16;
 
 enum class PushResult : std::uint8_t {
   collecting,     ///< take stored, waiting for more
@@ -86,6 +92,8 @@ class CalibrationPipeline {
 
  private:
   void calibrate(msgs::MomentFrame& out) noexcept;
+  // Steps 5–6 (b_0 estimate, no-signal test, biasing) for the pixels of one row band.
+  void bias_band(std::uint32_t band, std::uint32_t bands) noexcept;
 
   CalibrationConfig config_;
   CalibrationTable table_;
@@ -98,8 +106,11 @@ class CalibrationPipeline {
   std::vector<float> inverse_re_, inverse_im_;
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> valid_;
-  std::vector<float> check_;  // per pixel: 0 iff its moments are finite (scratch)
-  FastBiasBlock bias_block_;
+  std::vector<float> check_;                // per pixel: 0 iff its moments are finite (scratch)
+  std::vector<FastBiasBlock> bias_blocks_;  // one per band
+  std::unique_ptr<BandPool> pool_;          // threads > 1
+  float* frame_re_ = nullptr;               // the output frame's planes during calibrate()
+  float* frame_im_ = nullptr;
   std::uint32_t m_ = 0;
   std::uint32_t collected_ = 0;
   std::uint64_t output_sequence_ = 0;
