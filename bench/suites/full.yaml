@@ -40,11 +40,15 @@ runs:
     methods: [naive, two_frequency, two_dirac, mese, pisarenko, adaptive]
     m: [2, 3, 4, 5, 6, 7, 8]
     snr: [scene]
-  # error against SNR (with the CRLB)
-  - scenes: [fig11a_sparse, fig11b_emg, mirror_wall, corner_range]
+  # error against SNR (with the CRLB): fine steps on the single-pixel scenes, three on the images
+  - scenes: [fig11a_sparse, fig11b_emg]
     methods: [naive, two_frequency, two_dirac, mese, pisarenko, adaptive]
     m: [4]
-    snr: [5, 10, 20, 50, 100, 200]
+    snr: [5, 10, 20, 50, 100, 200, 500]
+  - scenes: [mirror_wall, corner_range]
+    methods: [naive, two_frequency, two_dirac, mese, pisarenko, adaptive]
+    m: [4]
+    snr: [10, 30, 100]
   # base frequency at m = 3 (23 MHz is in the first block)
   - scenes: [fig11a_sparse, mirror_wall]
     methods: [naive, two_frequency, mese, pisarenko, adaptive]

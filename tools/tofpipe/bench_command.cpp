@@ -31,6 +31,7 @@ struct BenchArguments {
   bool no_charts = false;
   std::string report;
   bool quiet = false;
+  bool verbose = false;
 };
 
 std::string shell_quote(const std::string& s) {
@@ -78,9 +79,10 @@ int run_bench(const BenchArguments& a) {
   options.threads = a.threads;
   options.source_dir = TOFPIPE_SOURCE_DIR;
   auto bar = std::make_shared<sim::ProgressBar>("bench " + suite.name);
-  if (!a.quiet) {
+  if (!a.quiet && !a.verbose) {
     options.progress = [bar](std::uint64_t done, std::uint64_t total) { (*bar)(done, total); };
   }
+  if (a.verbose) options.log = [](const std::string& line) { std::cerr << "  " << line << "\n"; };
   bench::SuiteResult result;
   try {
     result = bench::run_suite(suite, options);
@@ -122,6 +124,7 @@ void add_bench_command(CLI::App& root) {
   cmd->add_flag("--no-charts", a->no_charts, "do not run tools/bench/charts.py");
   cmd->add_option("--report", a->report, "also write this report (tools/bench/report.py)");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->add_flag("--verbose", a->verbose, "one line per configuration instead of the progress bar");
   cmd->callback([a] { exit_with(run_bench(*a)); });
 }
 

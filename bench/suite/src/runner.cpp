@@ -245,7 +245,9 @@ SuiteResult run_suite(const Suite& suite, const RunOptions& options) {
               scene_pixel.assign(n, 0);
               multipath.assign(n, 0);
               for (std::size_t p = 0; p < n; ++p) {
-                scene_pixel[p] = gt.return_count[p] > 0 && gt.range_m[p] > 0 && gt.direct[p] > 0;
+                // A true surface (range and direct light); unlike `tofpipe evaluate` no analytic
+                // return is required, so external cubes (no analytic returns) count too.
+                scene_pixel[p] = gt.range_m[p] > 0 && gt.direct[p] > 0;
                 multipath[p] =
                     scene_pixel[p] && gt.indirect[p] > suite.multipath_ratio * gt.direct[p];
               }
@@ -277,6 +279,10 @@ SuiteResult run_suite(const Suite& suite, const RunOptions& options) {
               noise = detail::measure_noise(*frames.moments[0], *frames.moments[1], scene_pixel);
             }
             if (!snr_level) snr_at_unit_scale[key] = noise.snr_median;
+            if (!(noise.sigma > 0))
+              throw std::runtime_error("bench: " + scene_name + " m = " + std::to_string(m) +
+                                       ": no scene pixel (truth return with direct > 0) to " +
+                                       "measure the moment noise on");
 
             const sim::CameraSpec& camera = cfg.cameras.at(0);
             const std::uint32_t width = camera.width, height = camera.height;
@@ -429,13 +435,14 @@ SuiteResult run_suite(const Suite& suite, const RunOptions& options) {
               if (!error_map.file.empty()) result.maps.push_back(std::move(error_map));
               if (!choice_map.file.empty()) result.maps.push_back(std::move(choice_map));
               char line[256];
-              std::snprintf(
-                  line, sizeof line,
-                  "%s m=%u f=%.4g MHz snr=%s (measured %.1f) %s: MAE %.2f cm, valid %.1f %%, "
-                  "%.0f ns/px",
-                  scene_name.c_str(), m, f_frame * 1e-6, snr_text(snr_level).c_str(),
-                  noise.snr_median, row.method.c_str(), row.all.mae_m * 100,
-                  row.valid_fraction * 100, row.ns_per_pixel_1t);
+              std::snprintf(line, sizeof line,
+                            "%s m=%u f=%.4g MHz snr=%s (measured %.1f) %s: %llu px, MAE %.2f cm, "
+                            "valid %.1f %%, "
+                            "%.0f ns/px",
+                            scene_name.c_str(), m, f_frame * 1e-6, snr_text(snr_level).c_str(),
+                            noise.snr_median, row.method.c_str(),
+                            static_cast<unsigned long long>(row.pixels), row.all.mae_m * 100,
+                            row.valid_fraction * 100, row.ns_per_pixel_1t);
               log(line);
               result.rows.push_back(std::move(row));
             }
