@@ -115,6 +115,9 @@ int run(Node& node) {
       "outlier_threshold", 3.0, "", 1.0, 100.0, "kappa of the outlier-take rule (take_averager)");
   const auto m = node.declare<std::int64_t>("m", 0, "harmonics", 0, 8,
                                             "harmonics output; 0 = all the plan measures");
+  const auto threads = node.declare<std::int64_t>(
+      "threads", 2, "threads", 1, cal::kMaxThreads,
+      "threads of the biasing step (row bands, same output for any value): latency on 2 cores");
   const auto queue = node.declare<std::uint64_t>("queue_capacity", 2, "frames", 1, 8,
                                                  "raw frames queued before the oldest is dropped");
   const double log_interval_s = node.declare<double>(
@@ -139,6 +142,7 @@ int run(Node& node) {
   config.apply_bias = bias;
   config.relative_bias = static_cast<float>(bias_epsilon);
   config.min_b0_signal = static_cast<float>(min_signal);
+  config.threads = static_cast<std::uint32_t>(threads);
 
   // ---- setup: topics (under --check-params this is where the node stops) ----
   const std::string prefix = "/tofpipe/" + camera;
