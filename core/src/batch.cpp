@@ -1,6 +1,7 @@
 // Batch SoA range API: validation at prepare(), per-pixel dispatch in run().
 #include "tofpipe/core/batch.hpp"
 
+#include "tofpipe/core/adaptive_screen.hpp"
 #include "tofpipe/core/error_bounds.hpp"
 #include "tofpipe/core/mese.hpp"
 #include "tofpipe/core/mese_range.hpp"
@@ -33,6 +34,12 @@ std::string str(double v) {
 // Bounded copy of a float result (the methods already avoid NaN; this is the last guard).
 float finite_or_zero(float v) noexcept {
   return std::isfinite(v) ? v : 0.0f;
+}
+
+bool all_finite_pixel(std::span<const Complex<float>> b) noexcept {
+  for (const auto& z : b)
+    if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) return false;
+  return true;
 }
 
 PixelResult from_estimate(const RangeEstimate<float>& e) noexcept {
@@ -133,6 +140,11 @@ void BatchSolver::prepare(const BatchParams& params) {
       if (params.method == Method::adaptive &&
           (!(params.noise_sigma >= 0.0) || !std::isfinite(params.noise_sigma)))
         fail("adaptive: noise_sigma must be >= 0, got " + str(params.noise_sigma));
+      if (params.method == Method::adaptive &&
+          (params.adaptive_max_sparse_returns < 0 || params.adaptive_max_sparse_returns > params.m))
+        fail(
+            "adaptive: adaptive_max_sparse_returns must lie in 0..m = " + std::to_string(params.m) +
+            ", got " + std::to_string(params.adaptive_max_sparse_returns));
       // The order-specialised fast path (docs/conventions.md Sec. 6a) with its own defaults.
       pisarenko_options_ = pisarenko_fast_default_options();
       pisarenko_options_.no_signal_level = params.min_amplitude;
@@ -141,6 +153,8 @@ void BatchSolver::prepare(const BatchParams& params) {
       break;
   }
   params_ = params;
+  max_sparse_returns_ = params.adaptive_max_sparse_returns != 0 ? params.adaptive_max_sparse_returns
+                                                                : std::max(1, params.m - 2);
   meters_per_radian_ = float(phase_to_range(1.0, params.base_frequency_hz));
   mese_range_options_ = {.relative_threshold = params.relative_threshold,
                          .base_frequency_hz = params.base_frequency_hz};
@@ -183,35 +197,28 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
     run_pisarenko(moments, n, out);
     return true;
   }
-  const int size = params_.m + 1;
-  std::array<Complex<float>, kMaxSize> b{};
-  for (std::size_t p = 0; p < n; ++p) {
-    // b₀ is real by definition (h is real); an imaginary part there is ignored.
-    b[0] = Complex<float>(moments.re[0][p], 0.0f);
-    for (int j = 1; j < size; ++j) b[j] = Complex<float>(moments.re[j][p], moments.im[j][p]);
-    const PixelResult r = solve_pixel(std::span<const Complex<float>>(b.data(), size));
-    if (!out.range.empty()) out.range[p] = r.range;
-    if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
-    if (!out.direct.empty()) out.direct[p] = r.direct;
-    if (!out.indirect.empty()) out.indirect[p] = r.indirect;
-    if (!out.returns.empty()) out.returns[p] = r.returns;
-    if (!out.confidence.empty()) out.confidence[p] = r.confidence;
-    if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
-  }
+  run_per_pixel(moments, n, out);
   return true;
 }
 
 PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const noexcept {
+  PixelResult result = solve_unfinished(b);
+  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1) || !all_finite_pixel(b))
+    return result;  // bad_parameter / invalid_measurement, nothing to finish
+  finish(b, result);
+  return result;
+}
+
+PixelResult BatchSolver::solve_unfinished(std::span<const Complex<float>> b) const noexcept {
+  // solve_pixel without finish() (confidence and the finite guard).
   PixelResult result;
   if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1)) {
     result.status = PixelStatus::bad_parameter;
     return result;
   }
-  for (const auto& z : b) {
-    if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) {
-      result.status = PixelStatus::invalid_measurement;
-      return result;
-    }
+  if (!all_finite_pixel(b)) {
+    result.status = PixelStatus::invalid_measurement;
+    return result;
   }
   switch (params_.method) {
     case Method::naive:
@@ -233,14 +240,12 @@ PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const no
       result = solve_adaptive(b);
       break;
   }
-  finish(b, result);
   return result;
 }
 
-void BatchSolver::finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept {
-  if (params_.compute_confidence && result.returns > 0 &&
-      (result.status == PixelStatus::ok || result.status == PixelStatus::biased ||
-       result.status == PixelStatus::merged_returns))
+void BatchSolver::finish(std::span<const Complex<float>> b, PixelResult& result,
+                         bool with_confidence) const noexcept {
+  if (with_confidence && wants_confidence(result))
     result.confidence = confidence_at(b, result.range / meters_per_radian_);
   // Last guard of the house rule: nothing non-finite leaves the core.
   result.range = finite_or_zero(result.range);
@@ -298,7 +303,8 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   //  (1) from the MESE itself: B = (∫h e^{i(j−k)φ}) for the MESE density h (Theorem 1), so
   //      x*Bx = ∫h |Σ conj(x_j) e^{ijφ}|² ≥ 2π·min h·‖x‖², and min h = (q₀/2π)/max D ≥
   //      (q₀/2π)/(Σ|q_k|)²: λ_min ≥ q₀/(Σ|q_k|)² (O(m));
-  //  (2) else B − εI positive definite (one Levinson run, Prop. 1).
+  //  (2) else B − (1 − kBiasAcceptance)·εI positive definite (one Levinson run, Prop. 1): the
+  //      calibration node biased the pixel already (toeplitz.hpp kBiasAcceptance: single owner).
   bool biased = false;
   MeseModel<float> model = mese_prepare<float>(work);
   if (params_.apply_bias) {
@@ -310,7 +316,8 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
       for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
       // 1e-4·b₀ covers the float rounding of the model (Theorem 1 holds to ~1e-6 relative).
       proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
-      if (!proven) proven = levinson_shifted<float>(work, epsilon).positive_definite;
+      if (!proven)
+        proven = levinson_shifted<float>(work, bias_acceptance_shift() * b0).positive_definite;
     }
     if (!proven) {
       biased = bias<float>(work, params_.relative_bias, params_.bias_mode).changed;
@@ -367,6 +374,11 @@ void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) 
 
 }  // namespace
 
+float BatchSolver::bias_acceptance_shift() const noexcept {
+  // ε·(1 − kBiasAcceptance) per unit b₀: the Prop. 1 test that accepts the calibration's biasing.
+  return params_.relative_bias * float(1.0 - kBiasAcceptance);
+}
+
 void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& input_re,
                             const std::array<std::span<const float>, kMaxSize>& input_im,
                             std::span<PixelResult> results) const noexcept {
@@ -380,10 +392,7 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
   std::array<std::array<float, kTile>, kMaxSize> re_scratch;  // estimate_b0 only
   std::array<std::array<float, kTile>, kMaxSize> im_scratch;
   std::array<std::uint8_t, kTile> shifted_positive{};
-  std::array<std::uint8_t, kTile> biased;
-  std::array<std::uint8_t, kTile> skip;  // result already final (invalid, no signal, bad model)
   std::array<MeseModel<float>, kTile> models;
-  std::array<MeseRange<float>, kTile> ranges;
   std::array<Complex<float>, kMaxSize> b{};
   // (a) the moments the MESE sees: the caller's spans, or a copy with b₀ estimated.
   std::array<std::span<const float>, kMaxSize> re{}, im{};
@@ -407,12 +416,34 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
       if (j > 0) im[j] = input_im[j].first(count);
     }
   }
-  // (b) Eq. 2 models and, in the same pass, whether B − ε·b₀·I is positive definite.
+  // (b) Eq. 2 models and, in the same pass, whether B − (1 − kBiasAcceptance)·ε·b₀·I is positive
+  // definite (biased already, by the calibration node or the data).
   const std::span<MeseModel<float>> tile_models(models.data(), count);
   const std::span<std::uint8_t> tile_shifted =
       params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
                          : std::span<std::uint8_t>();
-  mese_prepare_batch(m, re, im, params_.relative_bias, tile_shifted, tile_models);
+  mese_prepare_batch(m, re, im, bias_acceptance_shift(), tile_shifted, tile_models);
+  mese_tile_solve(input_re, input_im, re, im, tile_models, tile_shifted, results.first(count));
+}
+
+void BatchSolver::mese_tile_solve(const std::array<std::span<const float>, kMaxSize>& input_re,
+                                  const std::array<std::span<const float>, kMaxSize>& input_im,
+                                  const std::array<std::span<const float>, kMaxSize>& re,
+                                  const std::array<std::span<const float>, kMaxSize>& im,
+                                  std::span<MeseModel<float>> models,
+                                  std::span<const std::uint8_t> shifted_positive,
+                                  std::span<PixelResult> results) const noexcept {
+  // mese_tile after its mese_prepare_batch: `re`/`im` are the moments the MESE sees (b₀ estimated
+  // or not), `input_*` the caller's (finite check), `models` and `shifted_positive` (empty: no
+  // biasing) their batch preparation; biased pixels get their model re-prepared in place.
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int m = params_.m;
+  const int size = m + 1;
+  const std::size_t count = std::min(kTile, results.size());
+  std::array<std::uint8_t, kTile> biased;
+  std::array<std::uint8_t, kTile> skip;  // result already final (invalid, no signal, bad model)
+  std::array<MeseRange<float>, kTile> ranges;
+  std::array<Complex<float>, kMaxSize> b{};
   // Pixels whose λ_min ≥ ε·b₀ is not proven, gathered for one SIMD bias pass (bias_batch).
   std::array<std::array<Complex<float>, kMaxSize>, kTile> bias_pixels;
   std::array<BiasResult<float>, kTile> bias_results;
@@ -474,7 +505,7 @@ void BatchSolver::mese_tile(const std::array<std::span<const float>, kMaxSize>& 
     }
   }
   // (e) first peaks, the minima of consecutive pixels sharing SIMD lanes.
-  mese_range_fast_batch(tile_models, mese_range_options_,
+  mese_range_fast_batch(models.first(count), mese_range_options_,
                         std::span<MeseRange<float>>(ranges.data(), count));
   // (f) as solve_mese: range, peaks above the threshold, biased status.
   for (std::size_t i = 0; i < count; ++i) {
@@ -506,8 +537,9 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
       if (j > 0) im[j] = moments.im[j].subspan(start, count);
     }
     mese_tile(re, im, std::span<PixelResult>(results.data(), count));
+    confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
     for (std::size_t i = 0; i < count; ++i) {
-      finish(gather_pixel(re, im, size, i, b), results[i]);
+      finish(gather_pixel(re, im, size, i, b), results[i], false);
       write_output(out, start + i, results[i]);
     }
   }
@@ -551,31 +583,47 @@ void BatchSolver::run_pisarenko(const MomentSpans& moments, std::size_t n,
     }
     pisarenko_fast_batch(params_.m, tile_re, tile_im,
                          std::span<PisarenkoResult<float>>(fits.data(), count), pisarenko_options_);
+    std::array<PixelResult, kTile> results;
     for (std::size_t i = 0; i < count; ++i) {
-      PixelResult r;
-      if (finite[i]) {
+      PixelResult& r = results[i];
+      r = PixelResult{};
+      if (finite[i])
         r = first_return_of(fits[i]);
-        finish(gather_pixel(re, im, size, i, b), r);
-      } else {
+      else
         r.status = PixelStatus::invalid_measurement;  // solve_pixel's finite check
-      }
-      write_output(out, start + i, r);
+    }
+    confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
+    for (std::size_t i = 0; i < count; ++i) {
+      if (finite[i]) finish(gather_pixel(re, im, size, i, b), results[i], false);
+      write_output(out, start + i, results[i]);
     }
   }
 }
 
 void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
                                const BatchOutputs& out) const noexcept {
-  // solve_adaptive per pixel, except that the diffuse pixels of a tile are gathered (SoA) and
-  // take the MESE batch path together (mese_tile).
+  // solve_adaptive per pixel, except that (1) the pixels adaptive_screen proves MESE-bound skip
+  // select_model (same decision, adaptive_screen.hpp), and (2) the MESE pixels of a tile are
+  // gathered (SoA) and take the MESE batch path together, reusing the screen's batch models
+  // where the MESE sees the same moments (no estimate_b0).
   constexpr std::size_t kTile = kMeseTilePixels;
-  const int size = params_.m + 1;
+  const int m = params_.m;
+  const int size = m + 1;
+  const bool screen = m >= 2 && max_sparse_returns_ < m;
+  const bool reuse_models = screen && !params_.estimate_b0;
+  const AdaptiveScreenOptions screen_options{
+      .m = m,
+      .max_sparse_returns = max_sparse_returns_,
+      .noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2)};  // decide_model's σ
   std::array<PixelResult, kTile> results;
   std::array<PixelResult, kTile> diffuse_results;
   std::array<PixelStatus, kTile> diffuse_decision_status;
   std::array<std::uint16_t, kTile> diffuse_index;
   std::array<std::array<float, kTile>, kMaxSize> diffuse_re;
   std::array<std::array<float, kTile>, kMaxSize> diffuse_im;
+  std::array<MeseModel<float>, kTile> models;  // of the tile, then compacted to the MESE pixels
+  std::array<std::uint8_t, kTile> shifted_positive{};
+  std::array<std::uint8_t, kTile> to_mese{};
   std::array<Complex<float>, kMaxSize> b{};
   for (std::size_t start = 0; start < n; start += kTile) {
     const std::size_t count = std::min(kTile, n - start);
@@ -583,6 +631,15 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
     for (int j = 0; j < size; ++j) {
       re[j] = moments.re[j].subspan(start, count);
       if (j > 0) im[j] = moments.im[j].subspan(start, count);
+    }
+    const std::span<MeseModel<float>> tile_models(models.data(), count);
+    const std::span<std::uint8_t> tile_shifted =
+        params_.apply_bias ? std::span<std::uint8_t>(shifted_positive.data(), count)
+                           : std::span<std::uint8_t>();
+    if (screen) {
+      mese_prepare_batch(m, re, im, bias_acceptance_shift(), tile_shifted, tile_models);
+      adaptive_screen(screen_options, re, im, tile_models,
+                      std::span<std::uint8_t>(to_mese.data(), count));
     }
     std::size_t diffuse = 0;
     for (std::size_t i = 0; i < count; ++i) {
@@ -592,18 +649,29 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
         results[i].status = PixelStatus::invalid_measurement;
         continue;
       }
-      const ModelDecision<float> decision = decide_model(pixel);
-      if (decision.model == SceneModel::diffuse) {
-        diffuse_index[diffuse] = static_cast<std::uint16_t>(i);
-        diffuse_decision_status[diffuse] = decision.status;
-        for (int j = 0; j < size; ++j) {
-          diffuse_re[j][diffuse] = pixel[j].real();
-          diffuse_im[j][diffuse] = pixel[j].imag();
+      PixelStatus decision_status = PixelStatus::ok;
+      bool mese = screen && to_mese[i];
+      if (!mese) {
+        const ModelDecision<float> decision = decide_model(pixel);
+        mese = decision.model == SceneModel::diffuse ||
+               (decision.model == SceneModel::sparse && decision.returns > max_sparse_returns_);
+        if (!mese) {
+          results[i] = adaptive_result(pixel, decision, PixelResult{});
+          continue;
         }
-        ++diffuse;
-      } else {
-        results[i] = adaptive_result(pixel, decision, PixelResult{});
+        decision_status = decision.status;
       }
+      diffuse_index[diffuse] = static_cast<std::uint16_t>(i);
+      diffuse_decision_status[diffuse] = decision_status;
+      for (int j = 0; j < size; ++j) {
+        diffuse_re[j][diffuse] = pixel[j].real();
+        diffuse_im[j][diffuse] = pixel[j].imag();
+      }
+      if (reuse_models) {
+        models[diffuse] = models[i];  // diffuse ≤ i: in-place compaction
+        shifted_positive[diffuse] = shifted_positive[i];
+      }
+      ++diffuse;
     }
     if (diffuse > 0) {
       std::array<std::span<const float>, kMaxSize> dre{}, dim{};
@@ -611,7 +679,13 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
         dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
         dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
       }
-      mese_tile(dre, dim, std::span<PixelResult>(diffuse_results.data(), diffuse));
+      const std::span<PixelResult> dres(diffuse_results.data(), diffuse);
+      if (reuse_models) {
+        mese_tile_solve(dre, dim, dre, dim, tile_models.first(diffuse),
+                        params_.apply_bias ? tile_shifted.first(diffuse) : tile_shifted, dres);
+      } else {
+        mese_tile(dre, dim, dres);
+      }
       ModelDecision<float> decision;
       decision.model = SceneModel::diffuse;
       for (std::size_t k = 0; k < diffuse; ++k) {
@@ -619,11 +693,87 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
         results[diffuse_index[k]] = adaptive_result({}, decision, diffuse_results[k]);
       }
     }
+    confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
     for (std::size_t i = 0; i < count; ++i) {
-      finish(gather_pixel(re, im, size, i, b), results[i]);
+      finish(gather_pixel(re, im, size, i, b), results[i], false);
       write_output(out, start + i, results[i]);
     }
   }
+}
+
+void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
+                                const BatchOutputs& out) const noexcept {
+  // naive, two_frequency, two_dirac: solve_pixel per pixel, confidence per tile (SIMD).
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int size = params_.m + 1;
+  std::array<PixelResult, kTile> results;
+  std::array<Complex<float>, kMaxSize> b{};
+  for (std::size_t start = 0; start < n; start += kTile) {
+    const std::size_t count = std::min(kTile, n - start);
+    std::array<std::span<const float>, kMaxSize> re{}, im{};
+    for (int j = 0; j < size; ++j) {
+      re[j] = moments.re[j].subspan(start, count);
+      if (j > 0) im[j] = moments.im[j].subspan(start, count);
+    }
+    for (std::size_t i = 0; i < count; ++i)
+      results[i] = solve_unfinished(gather_pixel(re, im, size, i, b));
+    confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto pixel = gather_pixel(re, im, size, i, b);
+      if (all_finite_pixel(pixel)) finish(pixel, results[i], false);
+      write_output(out, start + i, results[i]);
+    }
+  }
+}
+
+void BatchSolver::confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
+                                  const std::array<std::span<const float>, kMaxSize>& im,
+                                  std::span<PixelResult> results) const noexcept {
+  // confidence_at for the pixels of a tile that want it (finish's rule), 16 per SIMD pass
+  // (smoothed_confidence_batch); pixels whose moments are not biased yet (λ_min < (1 −
+  // kBiasAcceptance)·ε·b₀) take the scalar confidence_at, which biases first.
+  if (!params_.compute_confidence) return;
+  constexpr std::size_t kTile = kMeseTilePixels;
+  const int size = params_.m + 1;
+  const std::size_t count = std::min(kTile, results.size());
+  std::array<std::array<float, kTile>, kMaxSize> gre, gim;
+  std::array<float, kTile> phase, confidence;
+  std::array<std::uint8_t, kTile> not_proven;
+  std::array<std::uint16_t, kTile> index;
+  std::array<Complex<float>, kMaxSize> b{};
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!wants_confidence(results[i])) continue;
+    const auto pixel = gather_pixel(re, im, size, i, b);
+    if (!all_finite_pixel(pixel)) continue;
+    for (int j = 0; j < size; ++j) {
+      gre[j][k] = pixel[j].real();
+      gim[j][k] = pixel[j].imag();
+    }
+    phase[k] = results[i].range / meters_per_radian_;
+    index[k++] = static_cast<std::uint16_t>(i);
+  }
+  if (k == 0) return;
+  std::array<std::span<const float>, kMaxSize> sre{}, sim{};
+  for (int j = 0; j < size; ++j) {
+    sre[j] = std::span<const float>(gre[j].data(), k);
+    sim[j] = std::span<const float>(gim[j].data(), k);
+  }
+  smoothed_confidence_batch(params_.m, sre, sim, std::span<const float>(phase.data(), k),
+                            params_.confidence_poisson_r, bias_acceptance_shift(),
+                            std::span<float>(confidence.data(), k),
+                            std::span<std::uint8_t>(not_proven.data(), k));
+  for (std::size_t q = 0; q < k; ++q) {
+    const std::size_t i = index[q];
+    results[i].confidence =
+        not_proven[q] ? confidence_at(gather_pixel(re, im, size, i, b), phase[q]) : confidence[q];
+  }
+}
+
+bool BatchSolver::wants_confidence(const PixelResult& result) const noexcept {
+  return params_.compute_confidence && result.returns > 0 &&
+         (result.status == PixelStatus::ok || result.status == PixelStatus::biased ||
+          result.status == PixelStatus::merged_returns);
 }
 
 PixelResult BatchSolver::solve_pisarenko(std::span<const Complex<float>> b) const noexcept {
@@ -665,7 +815,7 @@ float BatchSolver::confidence_at(std::span<const Complex<float>> b,
   std::copy(b.begin(), b.end(), moments.begin());
   const std::span<Complex<float>> work(moments.data(), b.size());
   if (!(work[0].real() > 0.0f)) return 0.0f;
-  if (!levinson_shifted<float>(work, params_.relative_bias * work[0].real()).positive_definite)
+  if (!levinson_shifted<float>(work, bias_acceptance_shift() * work[0].real()).positive_definite)
     bias<float>(work, params_.relative_bias, params_.bias_mode);
   const SmoothedBoundsModel<float> model =
       smoothed_bounds_prepare<float>(work, params_.confidence_poisson_r);
@@ -685,7 +835,11 @@ ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b
 }
 
 PixelResult BatchSolver::solve_adaptive(std::span<const Complex<float>> b) const noexcept {
-  const ModelDecision<float> decision = decide_model(b);
+  ModelDecision<float> decision = decide_model(b);
+  // Policy: sparse with more than max_sparse_returns_ returns (fewer than 4 real degrees of
+  // freedom in the χ² test at the default) is solved as diffuse.
+  if (decision.model == SceneModel::sparse && decision.returns > max_sparse_returns_)
+    decision.model = SceneModel::diffuse;
   return adaptive_result(b, decision,
                          decision.model == SceneModel::diffuse ? solve_mese(b) : PixelResult{});
 }

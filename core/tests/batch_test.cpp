@@ -488,9 +488,16 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
   int counts[4] = {0, 0, 0, 0};
   ModelSelectionOptions<float> options;
   options.noise_sigma = float(sigma * std::sqrt(2.0));
+  int sparse_to_mese = 0;
   for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
-    const auto decision = select_model<float>(tile.pixels[p], options);
+    auto decision = select_model<float>(tile.pixels[p], options);
     ++counts[static_cast<int>(decision.model)];
+    // adaptive's policy (BatchParams::adaptive_max_sparse_returns = 0 → m − 2): sparse with more
+    // returns is solved as diffuse.
+    if (decision.model == SceneModel::sparse && decision.returns > m - 2) {
+      decision.model = SceneModel::diffuse;
+      ++sparse_to_mese;
+    }
     PixelResult want;
     if (decision.model == SceneModel::single_return) {
       const auto e = naive_range(tile.pixels[p][1], 23e6, 0.0f);
@@ -525,6 +532,7 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
   EXPECT_GT(counts[static_cast<int>(SceneModel::single_return)], 80);
   EXPECT_GT(counts[static_cast<int>(SceneModel::sparse)], 80);
   EXPECT_GT(counts[static_cast<int>(SceneModel::diffuse)], 80);
+  EXPECT_LT(sparse_to_mese, 20);  // the policy re-routes only the few noise-made K > m − 2 fits
 }
 
 TEST(Batch, ConfidenceFromSmoothedDensityBounds) {

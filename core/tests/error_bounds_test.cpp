@@ -4,12 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
 #include "mese_test_support.hpp"
 #include "tofpipe/core/mese.hpp"
+#include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 namespace {
@@ -277,6 +280,86 @@ TEST(ErrorBoundsTest, InvalidInputGivesTrivialBounds) {
   EXPECT_EQ(smoothed_bounds_prepare<double>(dark, 0.5).status, PixelStatus::no_signal);
   std::vector<double> lo(3), hi(4);
   EXPECT_FALSE(smoothed_bounds_frame(model, std::span(lo), std::span(hi)));
+}
+
+TEST(SmoothedBounds, ConfidenceBatchMatchesTheScalarPath) {
+  // smoothed_confidence_batch = lower/upper of smoothed_bounds(smoothed_bounds_prepare(b), θ),
+  // clamped to [0, 1] (BatchSolver::confidence_at on biased moments), within 1e-3 (float rounding
+  // of the radius² difference; measured worst 1.3e-4); the Prop. 1
+  // flag equals levinson_shifted's test of B − shift·b₀·I. Pixels: 1–3 Diracs + uniform + noise,
+  // biased (ε = 4e-3) or raw (some indefinite), plus dark and non-finite ones; m = 1..8.
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  const float r = 0.9f, shift = 4e-3f * (1 - 1e-3f);
+  int compared = 0, flagged = 0;
+  float worst = 0;
+  for (int m = 1; m <= kMaxOrder; ++m) {
+    const int n = 203;  // not a multiple of 16: a partial last pass
+    std::vector<std::vector<Complex<float>>> pixels;
+    std::vector<float> phase;
+    for (int p = 0; p < n; ++p) {
+      std::vector<Complex<float>> b(m + 1);
+      for (int k = 0; k < 1 + p % 3; ++k) {
+        const double w = 0.2 + u(rng), phi = kTau * u(rng);
+        for (int j = 0; j <= m; ++j) b[j] += Complex<float>(std::polar(w, j * phi));
+      }
+      b[0] += float(0.1 * u(rng));
+      for (int j = 1; j <= m; ++j) b[j] += Complex<float>(float(noise(rng)), float(noise(rng)));
+      if (p % 2 == 0) bias<float>(std::span<Complex<float>>(b), 4e-3f, BiasMode::raise_b0);
+      if (p == 5) b[0] = 0.0f;                       // dark
+      if (p == 7) b[1] = Complex<float>(NAN, 0.0f);  // not finite
+      pixels.push_back(b);
+      phase.push_back(float(kTau * u(rng)));
+    }
+    std::array<std::vector<float>, kMaxSize> re, im;
+    std::array<std::span<const float>, kMaxSize> rs{}, is{};
+    for (int j = 0; j <= m; ++j) {
+      for (const auto& b : pixels) {
+        re[j].push_back(b[j].real());
+        im[j].push_back(b[j].imag());
+      }
+      rs[j] = re[j];
+      is[j] = im[j];
+    }
+    std::vector<float> confidence(n, -1);
+    std::vector<std::uint8_t> not_proven(n, 9);
+    ASSERT_TRUE(smoothed_confidence_batch(m, rs, is, phase, r, shift, confidence, not_proven));
+    for (int p = 0; p < n; ++p) {
+      const auto& b = pixels[p];
+      const bool finite = p != 7;
+      const bool proven =
+          finite && b[0].real() > 0 &&
+          levinson_shifted<float>(std::span<const Complex<float>>(b), shift * b[0].real())
+              .positive_definite;
+      EXPECT_EQ(not_proven[p], proven ? 0 : 1) << "m " << m << " pixel " << p;
+      if (!proven) {
+        EXPECT_EQ(confidence[p], 0.0f);
+        ++flagged;
+        continue;
+      }
+      const auto model = smoothed_bounds_prepare<float>(std::span<const Complex<float>>(b), r);
+      float want = 0;
+      if (model.status == PixelStatus::ok) {
+        const auto bounds = smoothed_bounds<float>(model, phase[p]);
+        if (bounds.upper > 0 && bounds.lower >= 0)
+          want = std::clamp(bounds.lower / bounds.upper, 0.0f, 1.0f);
+      }
+      EXPECT_NEAR(confidence[p], want, 1e-3f) << "m " << m << " pixel " << p;
+      worst = std::max(worst, std::abs(confidence[p] - want));
+      ++compared;
+    }
+  }
+  std::printf("confidence batch vs scalar: %d pixels, worst |diff| %.2e; %d not proven\n", compared,
+              worst, flagged);
+  EXPECT_GT(compared, 700);
+  EXPECT_GT(flagged, 100);  // the raw half has indefinite / unbiased pixels
+  // Inconsistent spans: refused.
+  std::array<std::span<const float>, kMaxSize> none{};
+  std::vector<float> c(3);
+  std::vector<std::uint8_t> f(3);
+  std::vector<float> ph(3);
+  EXPECT_FALSE(smoothed_confidence_batch(2, none, none, ph, r, shift, c, f));
 }
 
 }  // namespace

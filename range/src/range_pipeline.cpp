@@ -9,7 +9,6 @@
 
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/error_bounds.hpp"
-#include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 #include "tofpipe/msgs/limits.hpp"
 
@@ -117,6 +116,7 @@ void RangePipeline::prepare(const RangeConfig& config, std::uint32_t width, std:
   params.m = int(m);
   params.base_frequency_hz = base_frequency_hz;
   params.compute_confidence = config.compute_confidence;
+  params.adaptive_max_sparse_returns = int(config.adaptive_max_sparse_returns);
   try {
     solver_.prepare(params);
   } catch (const std::invalid_argument& e) {
@@ -125,17 +125,6 @@ void RangePipeline::prepare(const RangeConfig& config, std::uint32_t width, std:
                                 ", m = " + std::to_string(m) + ": " + e.what());
   }
   config_.solver = solver_.params();
-  if (config.method == core::Method::adaptive) {
-    core::BatchParams mese = solver_.params();
-    mese.method = core::Method::mese;
-    diffuse_solver_.prepare(mese);
-    if (config.adaptive_max_sparse_returns > m)
-      fail("adaptive_max_sparse_returns", std::to_string(config.adaptive_max_sparse_returns),
-           "must lie in 0..m = " + std::to_string(m));
-    max_sparse_returns_ = config.adaptive_max_sparse_returns != 0
-                              ? config.adaptive_max_sparse_returns
-                              : std::max<std::uint32_t>(1, m >= 2 ? m - 2 : 1);
-  }
 
   width_ = width;
   height_ = height;
@@ -166,16 +155,6 @@ void RangePipeline::prepare(const RangeConfig& config, std::uint32_t width, std:
   thread_count_ = std::max<std::uint32_t>(thread_count_, 1);
   generation_ = 0;
   busy_ = 0;
-  scratch_.assign(config.method == core::Method::adaptive ? thread_count_ : 0, {});
-  for (auto& sc : scratch_) {
-    sc.re.assign((m + 1) * kTilePixels, 0.0f);
-    sc.im.assign((m + 1) * kTilePixels, 0.0f);
-    for (auto* v : {&sc.range, &sc.amplitude, &sc.direct, &sc.indirect, &sc.confidence})
-      v->assign(kTilePixels, 0.0f);
-    sc.returns.assign(kTilePixels, 0);
-    sc.status.assign(kTilePixels, 0);
-    sc.index.assign(kTilePixels, 0);
-  }
   for (std::uint32_t t = 1; t < thread_count_; ++t)
     workers_.emplace_back([this, t] { worker_loop(t); });
   sequence_ = 0;
@@ -275,84 +254,8 @@ bool RangePipeline::process(const msgs::MomentFrame& moments, msgs::RangeFrame& 
   return true;
 }
 
-void RangePipeline::solve_adaptive_tile(const core::MomentSpans& spans,
-                                        const core::BatchOutputs& outputs, std::size_t count,
-                                        std::uint32_t worker) noexcept {
-  // core model selection per pixel (the decision core's adaptive makes, same options); single
-  // returns and sparse fits of at most max_sparse_returns_ returns are the core's adaptive
-  // result, everything else is gathered and solved by the MESE batch (docs/range.md "Adaptive").
-  DiffuseScratch& sc = scratch_[worker];
-  core::ModelSelectionOptions<float> options;
-  options.noise_sigma = float(solver_.params().noise_sigma * std::numbers::sqrt2);
-  const std::size_t size = m_ + 1;
-  std::size_t diffuse = 0;
-  for (std::size_t i = 0; i < count; ++i) {
-    std::array<core::Complex<float>, core::kMaxSize> b{};
-    bool finite = true;
-    for (std::size_t j = 0; j < size; ++j) {
-      b[j] = {spans.re[j][i], j == 0 ? 0.0f : spans.im[j][i]};
-      finite = finite && std::isfinite(b[j].real()) && std::isfinite(b[j].imag());
-    }
-    const std::span<const core::Complex<float>> pixel(b.data(), size);
-    bool to_mese = false;
-    if (finite) {
-      const core::ModelDecision<float> d = core::select_model<float>(pixel, options);
-      to_mese =
-          d.model == core::SceneModel::diffuse ||
-          (d.model == core::SceneModel::sparse && std::uint32_t(d.returns) > max_sparse_returns_);
-      if (to_mese && d.status != PixelStatus::ok) to_mese = false;  // let the core flag it
-    }
-    if (to_mese) {
-      for (std::size_t j = 0; j < size; ++j) {
-        sc.re[j * kTilePixels + diffuse] = b[j].real();
-        sc.im[j * kTilePixels + diffuse] = b[j].imag();
-      }
-      sc.index[diffuse++] = std::uint32_t(i);
-      continue;
-    }
-    const core::PixelResult r = solver_.solve_pixel(pixel);
-    outputs.range[i] = r.range;
-    outputs.amplitude[i] = r.amplitude;
-    outputs.direct[i] = r.direct;
-    outputs.indirect[i] = r.indirect;
-    outputs.returns[i] = r.returns;
-    outputs.confidence[i] = r.confidence;
-    outputs.status[i] = std::uint8_t(r.status);
-  }
-  if (diffuse == 0) return;
-  core::MomentSpans ds;
-  for (std::size_t j = 0; j < size; ++j) {
-    ds.re[j] = std::span<const float>(sc.re.data() + j * kTilePixels, diffuse);
-    ds.im[j] = std::span<const float>(sc.im.data() + j * kTilePixels, diffuse);
-  }
-  const core::BatchOutputs dout{.range = {sc.range.data(), diffuse},
-                                .amplitude = {sc.amplitude.data(), diffuse},
-                                .direct = {sc.direct.data(), diffuse},
-                                .indirect = {sc.indirect.data(), diffuse},
-                                .returns = {sc.returns.data(), diffuse},
-                                .confidence = {sc.confidence.data(), diffuse},
-                                .status = {sc.status.data(), diffuse}};
-  if (!diffuse_solver_.run(ds, dout)) {
-    for (std::size_t k = 0; k < diffuse; ++k) {
-      sc.range[k] = sc.amplitude[k] = sc.direct[k] = sc.indirect[k] = sc.confidence[k] = 0.0f;
-      sc.returns[k] = 0;
-      sc.status[k] = std::uint8_t(PixelStatus::numerical_failure);
-    }
-  }
-  for (std::size_t k = 0; k < diffuse; ++k) {
-    const std::size_t i = sc.index[k];
-    outputs.range[i] = sc.range[k];
-    outputs.amplitude[i] = sc.amplitude[k];
-    outputs.direct[i] = sc.direct[k];
-    outputs.indirect[i] = sc.indirect[k];
-    outputs.returns[i] = sc.returns[k];
-    outputs.confidence[i] = sc.confidence[k];
-    outputs.status[i] = sc.status[k];
-  }
-}
-
 void RangePipeline::process_tile(std::size_t begin, std::size_t end,
-                                 std::uint32_t worker) noexcept {
+                                 std::uint32_t /*worker*/) noexcept {
   const std::size_t n = std::size_t(width_) * height_;
   const std::size_t count = end - begin;
   const msgs::MomentFrame& in = *in_;
@@ -375,9 +278,7 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
       .confidence = {out.confidence.data() + begin, count},
       .status = {status, count},
   };
-  if (config_.method == core::Method::adaptive) {
-    solve_adaptive_tile(spans, outputs, count, worker);
-  } else if (!solver_.run(spans, outputs)) {
+  if (!solver_.run(spans, outputs)) {
     // Cannot happen for a prepared pipeline (spans are consistent); stay bounded anyway.
     std::fill_n(range, count, 0.0f);
     std::fill_n(out.amplitude.data() + begin, count, 0.0f);

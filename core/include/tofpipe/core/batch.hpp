@@ -41,6 +41,8 @@ enum class Method : std::uint8_t {
   mese,           ///< first local maximum of the MESE above the threshold (Sec. 5.3)
   pisarenko,      ///< first Pisarenko return above the threshold (Sec. 5.1)
   adaptive,       ///< per pixel: single / sparse (Pisarenko) / diffuse (MESE) by model selection
+                  ///< (sparse with > adaptive_max_sparse_returns returns → MESE; pixels the
+                  ///< screen of adaptive_screen.hpp proves diffuse skip select_model)
 };
 
 std::string_view to_string(Method method) noexcept;
@@ -90,6 +92,13 @@ struct BatchParams {
   /// χ² test; adaptive model selection (as σ·√2 per complex moment).
   double noise_sigma = 1e-2;
   double ambiguity_margin_chi2 = 9.0;
+  /// adaptive: a pixel that model selection calls sparse with more than this many returns is
+  /// solved as diffuse (MESE) instead; 0 = max(1, m − 2), i.e. a sparse decision needs at least
+  /// 4 real degrees of freedom in its χ² test (ν = 2(m − K)). On the noisy, biased moments of the
+  /// reference scenes "sparse with K ≥ m − 1" is mostly the PSD boundary the calibration's biasing
+  /// creates, not a sparse scene, and its first return is ≈ 2× worse than MESE's (docs/range.md
+  /// "Acceptance status and findings"). m keeps every sparse decision (select_model's own policy).
+  int adaptive_max_sparse_returns = 0;
 
   /// Confidence (Sec. 5.2, B's Karlsson–Georgiou bounds; every method): lower/upper of the sharp
   /// bounds on the Poisson-smoothed density (kernel P_r) at the reported range, on the biased
@@ -116,7 +125,8 @@ struct PixelResult {
 
 class BatchSolver {
  public:
-  /// Pixels per tile of the MESE batch path (stack scratch of run(): ≈ 53 KiB, adaptive ≈ 69 KiB).
+  /// Pixels per tile of the MESE batch path (stack scratch of run(), gcc -fstack-usage of the call
+  /// chain: MESE ≈ 58 KiB, adaptive ≈ 105 KiB with the confidence pass).
   static constexpr std::size_t kMeseTilePixels = 128;
 
   BatchSolver() = default;
@@ -161,12 +171,28 @@ class BatchSolver {
   void mese_tile(const std::array<std::span<const float>, kMaxSize>& re,
                  const std::array<std::span<const float>, kMaxSize>& im,
                  std::span<PixelResult> results) const noexcept;
+  void mese_tile_solve(const std::array<std::span<const float>, kMaxSize>& input_re,
+                       const std::array<std::span<const float>, kMaxSize>& input_im,
+                       const std::array<std::span<const float>, kMaxSize>& re,
+                       const std::array<std::span<const float>, kMaxSize>& im,
+                       std::span<MeseModel<float>> models,
+                       std::span<const std::uint8_t> shifted_positive,
+                       std::span<PixelResult> results) const noexcept;
+  float bias_acceptance_shift() const noexcept;
   void run_mese(const MomentSpans& moments, std::size_t n, const BatchOutputs& out) const noexcept;
   void run_adaptive(const MomentSpans& moments, std::size_t n,
                     const BatchOutputs& out) const noexcept;
   void run_pisarenko(const MomentSpans& moments, std::size_t n,
                      const BatchOutputs& out) const noexcept;
-  void finish(std::span<const Complex<float>> b, PixelResult& result) const noexcept;
+  void run_per_pixel(const MomentSpans& moments, std::size_t n,
+                     const BatchOutputs& out) const noexcept;
+  bool wants_confidence(const PixelResult& result) const noexcept;
+  void finish(std::span<const Complex<float>> b, PixelResult& result,
+              bool with_confidence = true) const noexcept;
+  PixelResult solve_unfinished(std::span<const Complex<float>> b) const noexcept;
+  void confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
+                       const std::array<std::span<const float>, kMaxSize>& im,
+                       std::span<PixelResult> results) const noexcept;
   PixelResult first_return_of(const PisarenkoResult<float>& fit) const noexcept;
   float confidence_at(std::span<const Complex<float>> b, float phase_rad) const noexcept;
 
@@ -178,6 +204,7 @@ class BatchSolver {
   // Adaptive's K-return pisarenko_fit (no fast variant): the reference options.
   PisarenkoOptions<float> pisarenko_fit_options_;
   float meters_per_radian_ = 0;  // c / (4π f) [m/rad]
+  int max_sparse_returns_ = 1;   // adaptive: resolved adaptive_max_sparse_returns
   MeseRangeOptions mese_range_options_;
   PisarenkoRangeOptions pisarenko_range_options_;
 };

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <span>
 
 #include "tofpipe/core/conventions.hpp"
@@ -58,6 +59,22 @@ SmoothedBoundsModel<T> smoothed_bounds_prepare(std::span<const Complex<T>> b, T 
 /// Bounds at one phase θ [rad]. O(m²).
 template <class T>
 SmoothedBounds<T> smoothed_bounds(const SmoothedBoundsModel<T>& model, T theta_rad) noexcept;
+
+/// The confidence of BatchSolver (lower / upper at θ, clamped to [0, 1]; 0 where the bounds do
+/// not exist or upper ≤ 0 or lower < 0) for many pixels: pixel p has b_j = (re[j][p], im[j][p])
+/// (im[0] ignored), θ = phase[p] [rad]. 16 pixels per SIMD pass through the same operations as
+/// smoothed_bounds_prepare + smoothed_bounds (Cholesky of B, two forward solves; FMA contraction
+/// may round differently: error_bounds_test compares within 1e-3, worst seen 1.3e-4). The bounds
+/// need B biased
+/// (λ_min ≥ ε·b₀): in the same pass B − relative_shift·b₀·I is Cholesky-factored, and where that
+/// fails (or b₀ ≤ 0, not finite) not_proven[p] = 1 and confidence[p] = 0 — the caller biases those
+/// pixels and takes the scalar path. Returns false, writing nothing, on inconsistent spans or m
+/// outside 1..kMaxOrder. noexcept, allocation-free.
+bool smoothed_confidence_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                               const std::array<std::span<const float>, kMaxSize>& im,
+                               std::span<const float> phase, float r, float relative_shift,
+                               std::span<float> confidence,
+                               std::span<std::uint8_t> not_proven) noexcept;
 
 /// Bounds on θ_n = 2π n / N (the transient-frame grid, MeseFrameEvaluator's phases): per-pixel
 /// confidence bands. lower.size() = upper.size() = N ≥ 1; returns false otherwise.

@@ -88,6 +88,15 @@ T min_eigen_zero_diagonal(std::span<const Complex<T>> b) noexcept;
 /// ε default of Sec. 6: λ_min ≥ 4·10⁻³·b0.
 inline constexpr double kDefaultRelativeBias = 4e-3;
 
+/// Single biasing owner (the calibration node biases, the range stage only checks): a pixel whose
+/// B − (1 − kBiasAcceptance)·ε·b₀·I is positive definite counts as biased already. bias() raises
+/// λ_min to ε·b₀ exactly in exact arithmetic; the float moments it hands on (rounding ≈ 1e-7·‖B‖,
+/// ‖B‖ ≤ (2m + 1)·b₀, i.e. ≲ 2e-6·b₀ = 5e-4·ε·b₀ at ε = 4e-3) can land just below the boundary,
+/// and re-biasing them would be an eigen solve per pixel that moves λ_min by ≤ 1e-3·ε·b₀ = 4e-6·b₀,
+/// far below any noise level. Used by BatchSolver (MESE, adaptive, confidence) and the range
+/// interval of range/.
+inline constexpr double kBiasAcceptance = 1e-3;
+
 enum class BiasMode : unsigned char {
   raise_b0,        ///< b0 := ε − λ_min(B with zero diagonal)  (Sec. 4.3)
   scale_harmonics  ///< keep b0, scale b1..bm by s ∈ (0,1] so that λ_min(B) = ε

@@ -60,11 +60,9 @@ struct RangeConfig {
   /// range_lower_m / range_upper_m from the bounds (≈ 3 µs/px at m = 4: off by default; when
   /// off both equal range_m).
   bool compute_range_interval = false;
-  /// adaptive: a pixel that core model selection calls sparse with more than this many returns
-  /// is solved as diffuse (MESE) instead; 0 = m − 2 (docs/range.md "Adaptive": on the noisy,
-  /// biased moments of the reference scenes, "sparse with K = m" is the PSD boundary the
-  /// calibration's biasing creates, not a sparse scene, and its first return is 2× worse than
-  /// MESE's). Set to m for the core's own policy.
+  /// adaptive: core::BatchParams::adaptive_max_sparse_returns (sparse decisions with more
+  /// returns are solved as diffuse, MESE; 0 = max(1, m − 2); m keeps every sparse decision).
+  /// Overrides solver.adaptive_max_sparse_returns.
   std::uint32_t adaptive_max_sparse_returns = 0;
   /// Solver settings (relative threshold, biasing, noise σ of adaptive / two_frequency, Poisson
   /// r, ...). method, m, base_frequency_hz and compute_confidence are set by prepare().
@@ -119,22 +117,9 @@ class RangePipeline {
   void worker_loop(std::uint32_t worker) noexcept;
   void run_tiles(std::uint32_t worker) noexcept;
   void process_tile(std::size_t begin, std::size_t end, std::uint32_t worker) noexcept;
-  void solve_adaptive_tile(const core::MomentSpans& spans, const core::BatchOutputs& outputs,
-                           std::size_t count, std::uint32_t worker) noexcept;
-
-  // adaptive's diffuse pixels of one tile, gathered for the MESE batch (one per thread).
-  struct DiffuseScratch {
-    std::vector<float> re, im;  // (m + 1) planes of kTilePixels
-    std::vector<float> range, amplitude, direct, indirect, confidence;
-    std::vector<std::uint8_t> returns, status;
-    std::vector<std::uint32_t> index;
-  };
 
   RangeConfig config_;
   core::BatchSolver solver_;
-  core::BatchSolver diffuse_solver_;  // adaptive: MESE for the pixels it hands over
-  std::uint32_t max_sparse_returns_ = 0;
-  std::vector<DiffuseScratch> scratch_;
   std::uint32_t width_ = 0, height_ = 0, m_ = 0;
   double base_frequency_hz_ = 0;
   float unambiguous_range_m_ = 0;

@@ -1,0 +1,97 @@
+// Screening of adaptive's model selection (derivation in adaptive_screen.hpp).
+#include "tofpipe/core/adaptive_screen.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "tofpipe/core/toeplitz.hpp"
+
+namespace tofpipe::core {
+
+bool adaptive_screen(const AdaptiveScreenOptions& options,
+                     const std::array<std::span<const float>, kMaxSize>& re,
+                     const std::array<std::span<const float>, kMaxSize>& im,
+                     std::span<const MeseModel<float>> models,
+                     std::span<std::uint8_t> to_mese) noexcept {
+  const int m = options.m;
+  const std::size_t count = to_mese.size();
+  if (m < 1 || m > kMaxOrder || models.size() != count) return false;
+  for (int j = 0; j <= m; ++j)
+    if (re[j].size() != count || (j > 0 && im[j].size() != count)) return false;
+  const int k_max = options.max_sparse_returns;
+  if (m < 2 || k_max < 1 || k_max >= m) {
+    // K_max ≥ m: "sparse with m returns" (B on the PSD boundary) is kept, which needs λ_min(B)
+    // itself; m = 1: nothing to screen.
+    std::fill(to_mese.begin(), to_mese.end(), std::uint8_t(0));
+    return true;
+  }
+  const int n = k_max + 1;  // section whose λ_min a K_max-Dirac fit pins to u within ‖R_n‖
+  // ‖c‖ of the residual-to-gap bound: c_j = 2 (‖R‖) + {1 if n = 2, else 2} for j < n (‖R_n‖).
+  float c2 = 0;
+  for (int j = 1; j <= m; ++j) {
+    const float c = 2.0f + (j < n ? (n == 2 ? 1.0f : 2.0f) : 0.0f);
+    c2 += c * c;
+  }
+  // Largest acceptance threshold of select_model: order 1, ν = 2(m − 1) (per σ²).
+  const float dof = float(2 * (m - 1));
+  const float tau_per_sigma2 = 0.5f * (dof + options.fit_sigmas * std::sqrt(2.0f * dof));
+  const float gap_per_sigma = std::sqrt(c2 * tau_per_sigma2);
+  constexpr float eps = std::numeric_limits<float>::epsilon();
+  const float given = std::isfinite(options.noise_sigma) ? std::abs(options.noise_sigma) : 0.0f;
+
+  for (std::size_t p = 0; p < count; ++p) {
+    std::uint8_t decided = 0;
+    const MeseModel<float>& model = models[p];
+    const float b0 = re[0][p];
+    if (model.status == PixelStatus::ok && model.q[0].real() > 0.0f && b0 > 0.0f) {
+      float scale = b0;
+      for (int j = 1; j <= m; ++j) scale += 2.0f * std::hypot(re[j][p], im[j][p]);
+      // select_model's σ (its floor for noise-free callers) and no-signal test, with margin.
+      const float sigma = std::max(given, 100.0f * eps * scale);
+      if (std::isfinite(scale) && b0 > 1.001f * options.no_signal_factor * sigma) {
+        float lower = -std::numeric_limits<float>::infinity();
+        if (n == 2) {
+          lower = b0 - std::hypot(re[1][p], im[1][p]);
+        } else {
+          std::array<Complex<float>, kMaxSize> b{};
+          b[0] = Complex<float>(b0, 0.0f);
+          for (int j = 1; j < n; ++j) b[j] = Complex<float>(re[j][p], im[j][p]);
+          const Levinson<float> lev =
+              levinson_shifted<float>(std::span<const Complex<float>>(b.data(), n), 0.0f);
+          if (lev.positive_definite) {
+            float trace = 0;  // tr(B_n⁻¹) = Σ_k ‖a_k‖² / E_k
+            for (int k = 0; k < n; ++k) trace += lev.predictor_norm2[k] / lev.prediction_error[k];
+            if (trace > 0.0f && std::isfinite(trace)) lower = 1.0f / trace;
+          }
+        }
+        // U: the Rayleigh quotient of B at q = B⁻¹e₀, q*Bq / q*q = q₀ / ‖q‖² ≥ λ_min(B)
+        // (≤ E_m = 1/q₀, the prediction error, since q₀² ≤ ‖q‖²).
+        float q_norm2 = 0;
+        for (int k = 0; k <= m; ++k) q_norm2 += std::norm(model.q[k]);
+        const float upper = model.q[0].real() / q_norm2;
+        // Margin: 1e-3 relative on the bound, 1e-5·scale for the float rounding of L, U and of
+        // select_model's own residual (≈ 100 ε relative to ‖B‖ ≤ scale).
+        const float needed = 1.001f * gap_per_sigma * sigma + 1e-5f * scale;
+        decided = std::isfinite(lower) && std::isfinite(upper) && lower - upper > needed;
+        if (!decided && k_max == 1) {
+          // One Dirac: min over w ≥ 0, φ of Σ|b_j − w e^{ijφ}|² = Σ|b_j|² − max_φ(Re P(φ))²/m,
+          // P(φ) = Σ b_j e^{−ijφ}, and |P| ≤ Σ|b_j|.
+          float sum = 0, sum2 = 0;
+          for (int j = 1; j <= m; ++j) {
+            const float a2 = re[j][p] * re[j][p] + im[j][p] * im[j][p];
+            sum2 += a2;
+            sum += std::sqrt(a2);
+          }
+          const float residual_floor = sum2 - sum * sum / float(m);
+          decided =
+              residual_floor > 1.001f * tau_per_sigma2 * sigma * sigma + 1e-6f * scale * scale;
+        }
+      }
+    }
+    to_mese[p] = decided;
+  }
+  return true;
+}
+
+}  // namespace tofpipe::core
