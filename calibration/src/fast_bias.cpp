@@ -17,9 +17,12 @@ typedef float V __attribute__((vector_size(kFastBiasLanes * sizeof(float))));
 typedef int I __attribute__((vector_size(kFastBiasLanes * sizeof(int))));
 
 constexpr float kEps = std::numeric_limits<float>::epsilon();
-// First lower end: λ_min(A₀) ≥ −(1 + γ)·b_0 ⇔ λ_min(B) ≥ −γ·b_0. A pixel that needs biasing is
-// PSD up to noise, so this holds except for noise-dominated pixels (then the Gershgorin bound).
-constexpr float kGamma = 0.25f;
+// Lower-end guesses: λ_min(A₀) ≥ −(1 + γ)·b_0 ⇔ λ_min(B) ≥ −γ·b_0. A pixel that needs biasing is
+// PSD up to noise, so γ = 0.05 holds for most; then γ = 0.5, then the Gershgorin bound (on the
+// sim's mirror wall this ladder needs 7.6 / 9.4 passes per block at m = 3 / 4; γ = 0.25 alone
+// 8.2 / 9.9, γ = 0.01: 9.8 / 11.5).
+constexpr float kGamma = 0.05f;
+constexpr float kGammaWide = 0.5f;
 constexpr int kMaxIterations = 80;
 
 V load(const std::array<float, kFastBiasLanes>& a) noexcept {
@@ -167,8 +170,9 @@ FastBiasLanes solve(FastBiasBlock& block, int lanes, const FastBiasParams& param
     V proven = lo;  // best proven lower bound: max over PD points x of max(x, lower(x))
     // Pass 2 (and 3 where needed): a positive-definite lower end.
     I need_lo = active;
-    for (int attempt = 0; attempt < 2 && any(need_lo); ++attempt) {
-      if (attempt == 1) lo = need_lo ? gershgorin : lo;
+    for (int attempt = 0; attempt < 3 && any(need_lo); ++attempt) {
+      if (attempt == 1) lo = need_lo ? vmin(vmax(-(1.0f + kGammaWide) * b0, gershgorin), lo) : lo;
+      if (attempt == 2) lo = need_lo ? gershgorin : lo;
       levinson<M>(br, bi, need_lo ? lo : gershgorin, at);
       ++passes;
       const I pd = need_lo & (at.failed < 0);

@@ -19,8 +19,10 @@
 // below λ; Newton upper bound, Illinois secant on the failing order, bisection safeguard) runs
 // kFastBiasLanes pixels per Levinson pass, the whole bracket control vectorised too, and stops at
 // a relative bracket width of kFastBiasTolerance (core::min_eigen iterates to 4 float ulps of the
-// Gershgorin scale). The first bracket is [ −b_0·(1+γ), ε − b_0 ]: the failed test point is the
-// upper end, and a pixel that needs biasing has λ_min(B) ≈ 0, i.e. λ_min(A₀) ≈ −b_0.
+// Gershgorin scale). The first bracket is [ −1.05·b_0, ε − b_0 ] (then −1.5·b_0, then Gershgorin,
+// for the lower end): the failed test point is the upper end, and a pixel that needs biasing has
+// λ_min(B) ≈ 0, i.e. λ_min(A₀) ≈ −b_0. Every positive-definite pass also gives a proven lower
+// bound, x + 1/Σ_k ‖a_k‖²/E_k (Newton from the left on det(A₀ − λI) = Π_k E_k, dE_k/dλ = −‖a_k‖²).
 //
 // Each lane's iteration depends only on its own pixel (inactive lanes are frozen), so the result
 // of a pixel does not depend on which other pixels share its block: bit-identical for any split
