@@ -239,56 +239,56 @@ void CalibrationPipeline::bias_band(std::uint32_t band, std::uint32_t bands) noe
   std::uint8_t* status = status_.data();
   const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
   const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
-  // Steps 5–6: estimate b_0, no-signal test, biasing in blocks of kFastBiasLanes pixels.
+  // Steps 5–6: estimate b_0, no-signal test, biasing of 16 consecutive pixels at a time: the
+  // block is loaded from the planes as it is (vector copies), the lanes of eligible pixels are
+  // biased, and the block is written back whole (fast_bias_lanes leaves the other lanes as
+  // they were; Im b_0 is 0 in the plane already).
   const int m = int(m_);
   const FastBiasParams bias_params{.relative_epsilon = config_.relative_bias,
                                    .mode = config_.bias_mode};
   FastBiasBlock& block = bias_blocks_[band];
-  std::array<std::uint32_t, kFastBiasLanes> block_pixel{};
-  int lanes = 0;
-  const auto flush = [&]() noexcept {
-    if (lanes == 0) return;
-    const FastBiasLanes r = fast_bias_block(m, block, lanes, bias_params);
-    for (int l = 0; l < lanes; ++l) {
-      if (!(r.changed >> l & 1u)) continue;
-      const std::uint32_t px = block_pixel[l];
-      status[px] = code(PixelStatus::biased);
-      for (int j = 0; j <= m; ++j) {
-        re[j * n + px] = block.re[j][l];
-        im[j * n + px] = j == 0 ? 0.0f : block.im[j][l];
+  for (std::size_t group = first; group < last; group += kFastBiasLanes) {
+    const std::size_t count = std::min<std::size_t>(kFastBiasLanes, last - group);
+    std::uint32_t mask = 0;
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::size_t px = group + l;
+      if (status[px] != code(PixelStatus::ok)) continue;
+      if (estimated) {
+        std::array<Cf, core::kMaxSize> b{};
+        for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
+        re[px] = core::estimate_b0<float>(std::span(b.data(), m + 1), config_.relative_bias);
+      }
+      const float b0 = re[px];
+      if (!(b0 > config_.min_b0_signal) || !std::isfinite(b0)) {
+        status[px] = code(PixelStatus::no_signal);
+        if (!std::isfinite(b0)) re[px] = 0;
+        continue;
+      }
+      if (config_.apply_bias) {
+        mask |= 1u << l;
+      } else {
+        // Prop. 1 without repair: indefinite beyond rounding → invalid_measurement.
+        std::array<Cf, core::kMaxSize> b{};
+        for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
+        const auto eig = core::min_eigen<float>(std::span<const Cf>(b.data(), m + 1));
+        if (!(eig.lambda >= -1e-5f * eig.scale))
+          status[px] = code(PixelStatus::invalid_measurement);
       }
     }
-    lanes = 0;
-  };
-  for (std::size_t px = first; px < last; ++px) {
-    if (status[px] != code(PixelStatus::ok)) continue;
-    if (estimated) {
-      std::array<Cf, core::kMaxSize> b{};
-      for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
-      re[px] = core::estimate_b0<float>(std::span(b.data(), m + 1), config_.relative_bias);
+    if (mask == 0) continue;
+    for (int j = 0; j <= m; ++j) {
+      std::copy_n(re + j * n + group, count, block.re[j].data());
+      std::copy_n(im + j * n + group, count, block.im[j].data());
     }
-    const float b0 = re[px];
-    if (!(b0 > config_.min_b0_signal) || !std::isfinite(b0)) {
-      status[px] = code(PixelStatus::no_signal);
-      if (!std::isfinite(b0)) re[px] = 0;
-      continue;
+    const FastBiasLanes r = fast_bias_lanes(m, block, mask, bias_params);
+    if (r.changed == 0) continue;
+    for (int j = 0; j <= m; ++j) {
+      std::copy_n(block.re[j].data(), count, re + j * n + group);
+      if (j > 0) std::copy_n(block.im[j].data(), count, im + j * n + group);
     }
-    if (config_.apply_bias) {
-      for (int j = 0; j <= m; ++j) {
-        block.re[j][lanes] = re[j * n + px];
-        block.im[j][lanes] = im[j * n + px];
-      }
-      block_pixel[lanes] = std::uint32_t(px);
-      if (++lanes == kFastBiasLanes) flush();
-    } else {
-      // Prop. 1 without repair: indefinite beyond rounding → invalid_measurement.
-      std::array<Cf, core::kMaxSize> b{};
-      for (int j = 0; j <= m; ++j) b[j] = Cf(re[j * n + px], im[j * n + px]);
-      const auto eig = core::min_eigen<float>(std::span<const Cf>(b.data(), m + 1));
-      if (!(eig.lambda >= -1e-5f * eig.scale)) status[px] = code(PixelStatus::invalid_measurement);
-    }
+    for (std::size_t l = 0; l < count; ++l)
+      if (r.changed >> l & 1u) status[group + l] = code(PixelStatus::biased);
   }
-  flush();
 }
 
 }  // namespace tofpipe::calibration

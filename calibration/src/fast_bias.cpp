@@ -120,7 +120,8 @@ V at_order(const std::array<V, M + 1>& error, I order) noexcept {
 }
 
 template <int M>
-FastBiasLanes solve(FastBiasBlock& block, int lanes, const FastBiasParams& params) noexcept {
+FastBiasLanes solve(FastBiasBlock& block, std::uint32_t mask,
+                    const FastBiasParams& params) noexcept {
   FastBiasLanes result;
   result.scale.fill(1.0f);
   // Lanes the vector path takes: present, finite, b_0 > 0 (else core::bias or nothing).
@@ -130,7 +131,8 @@ FastBiasLanes solve(FastBiasBlock& block, int lanes, const FastBiasParams& param
   const bool vector_epsilon = params.relative_epsilon > 0.0f && params.margin >= 0.0f &&
                               (1.0f + params.margin) * params.relative_epsilon < 1.0f;
   const bool finite_epsilon = std::isfinite(params.relative_epsilon);
-  for (int l = 0; l < lanes; ++l) {
+  for (int l = 0; l < kFastBiasLanes; ++l) {
+    if (!(mask >> l & 1u)) continue;  // not ours: untouched
     bool finite = finite_epsilon;
     for (int j = 0; j <= M; ++j)
       finite = finite && std::isfinite(block.re[j][l]) && (j == 0 || std::isfinite(block.im[j][l]));
@@ -259,13 +261,13 @@ FastBiasLanes solve(FastBiasBlock& block, int lanes, const FastBiasParams& param
     store(result.lambda_zero_diagonal, solved ? lambda : V{});
     store(result.lambda_min_after, solved ? (scaled ? b0 + s * lambda : t * raised_b0) : V{});
     store(result.scale, s);
-    for (int l = 0; l < lanes; ++l)
+    for (int l = 0; l < kFastBiasLanes; ++l)
       if (solved[l]) result.changed |= 1u << l;
   }
   result.passes = passes;
 
   // core::bias for the rest (b_0 ≤ 0: ε from the harmonics' own scale).
-  for (int l = 0; l < lanes; ++l) {
+  for (int l = 0; l < kFastBiasLanes; ++l) {
     if (!(scalar >> l & 1u)) continue;
     std::array<Cf, core::kMaxSize> b{};
     for (int j = 0; j <= M; ++j) b[j] = Cf(block.re[j][l], j == 0 ? 0.0f : block.im[j][l]);
@@ -290,25 +292,31 @@ FastBiasLanes solve(FastBiasBlock& block, int lanes, const FastBiasParams& param
 FastBiasLanes fast_bias_block(int m, FastBiasBlock& block, int lanes,
                               const FastBiasParams& params) noexcept {
   lanes = std::clamp(lanes, 0, kFastBiasLanes);
+  return fast_bias_lanes(m, block, std::uint32_t((std::uint64_t(1) << lanes) - 1), params);
+}
+
+FastBiasLanes fast_bias_lanes(int m, FastBiasBlock& block, std::uint32_t lane_mask,
+                              const FastBiasParams& params) noexcept {
+  lane_mask &= std::uint32_t((std::uint64_t(1) << kFastBiasLanes) - 1);
   switch (m) {
     case 0:
-      return solve<0>(block, lanes, params);
+      return solve<0>(block, lane_mask, params);
     case 1:
-      return solve<1>(block, lanes, params);
+      return solve<1>(block, lane_mask, params);
     case 2:
-      return solve<2>(block, lanes, params);
+      return solve<2>(block, lane_mask, params);
     case 3:
-      return solve<3>(block, lanes, params);
+      return solve<3>(block, lane_mask, params);
     case 4:
-      return solve<4>(block, lanes, params);
+      return solve<4>(block, lane_mask, params);
     case 5:
-      return solve<5>(block, lanes, params);
+      return solve<5>(block, lane_mask, params);
     case 6:
-      return solve<6>(block, lanes, params);
+      return solve<6>(block, lane_mask, params);
     case 7:
-      return solve<7>(block, lanes, params);
+      return solve<7>(block, lane_mask, params);
     case 8:
-      return solve<8>(block, lanes, params);
+      return solve<8>(block, lane_mask, params);
     default:
       return {};
   }

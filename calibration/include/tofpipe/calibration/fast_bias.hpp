@@ -73,6 +73,11 @@ struct FastBiasParams {
 /// (else nothing is done). noexcept, allocation-free.
 FastBiasLanes fast_bias_block(int m, FastBiasBlock& block, int lanes,
                               const FastBiasParams& params) noexcept;
+/// The same for the lanes whose bit is set in lane_mask (bit l = lane l); the other lanes are not
+/// read for the result and stay as they are, so a block loaded from 16 consecutive pixels can be
+/// written back whole.
+FastBiasLanes fast_bias_lanes(int m, FastBiasBlock& block, std::uint32_t lane_mask,
+                              const FastBiasParams& params) noexcept;
 
 /// The same for pixels stored per pixel (b[0..m] each), results as core::bias_batch's
 /// (lambda_min_before = b_0 + λ_lo for changed pixels). Returns false for m outside 0..kMaxOrder
