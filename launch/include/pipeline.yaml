@@ -10,6 +10,7 @@ args:
   takes: {default: 1, description: "raw frames averaged per moment frame (outliers rejected)"}
   smoothing_sigma_px: {default: 0.6, description: "Gaussian smoothing of the moments [px]; 0 = off"}
   b0: {default: measured, description: "b0 measured (plan's b0 quads) or estimated (Sec. 4.3)"}
+  min_signal: {default: 1.0, description: "calibration: b0 at or below this is no_signal [DN] (docs/pipeline.md Stability)"}
   method: {default: adaptive, description: "range method: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
   out_dir: {default: $(dirname)/../../build-run/output, description: "where the file writer writes"}
   every_n: {default: 30, description: "file writer: write every n-th range frame"}
@@ -25,6 +26,7 @@ nodes:
       takes: $(arg takes)
       smoothing_sigma_px: $(arg smoothing_sigma_px)
       b0: $(arg b0)
+      min_signal: $(arg min_signal)
     restart: on-failure
   - name: range
     type: range

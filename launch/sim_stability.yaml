@@ -1,0 +1,60 @@
+# Issue 5's pipeline on the stability scene (sim/scenes/stability.yaml: a wall with a 10:1-SNR
+# black patch, a sign that saturates the sensor and empty sky; docs/pipeline.md "Stability");
+# otherwise launch/sim.yaml:
+#   sim → /tofpipe/<camera>/raw → calibration → /moments → range → /range, /points
+#       → file_writer (EXR/PNG/point clouds under out_dir), monitor (fps, latency, drops, MAE)
+# Record the calibration table of the scene's camera once (same scene and plan), then launch:
+#   build-run/bin/tofpipe calibrate --scene sim/scenes/stability.yaml \
+#       --out build-run/calibration/stability.exr
+#   tofpipe launch launch/sim_stability.yaml --duration 20 --stats 5
+#   tofpipe launch launch/sim_stability.yaml method:=naive min_signal:=14
+# With the calibration's default min_signal (1 DN, below the noise of |b0|) the sky leaves
+# calibration ok/biased and only adaptive flags it no_signal; min_signal:=14 flags it for every
+# method and keeps the 10:1 patch (docs/pipeline.md "Stability").
+args:
+  scene: {default: sim/scenes/stability.yaml, description: "scene file (sim/scenes/*.yaml)"}
+  camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}
+  table: {default: $(dirname)/../build-run/calibration/stability.exr, description: "calibration table (tofpipe calibrate --scene SCENE --out TABLE)"}
+  uncalibrated: {default: false, description: "no per-pixel calibration (needs table:=)"}
+  seed: {default: -1, description: "sim seed; -1 = the scene's render.seed (calibrate with the same)"}
+  rate: {default: 0, description: "frame rate [Hz]; 0 = the scene's capture frame rate"}
+  realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
+  threads: {default: 2, description: "sim: frames filled in parallel"}
+  plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic the sim follows"}
+  # The capture plan (replaces the scene camera's capture: block; 0 / -1 / "" = the scene's). Record
+  # the table with the same: tofpipe calibrate ... --order 3 --base-frequency-hz 23e6.
+  base_frequency_hz: {default: 0, description: "sim: base frequency f [Hz] (0 = the scene's)"}
+  order: {default: -1, description: "sim: harmonics 1..m (-1 = the scene's)"}
+  exposure_s: {default: 0, description: "sim: exposure per quad [s] (0 = the scene's)"}
+  zeroth_moment: {default: "", description: "sim: low_frequency | unmodulated | estimated (empty = the scene's)"}
+  phase_scheme: {default: "", description: "sim: single | harmonic_cancellation | arccos (empty = the scene's)"}
+  phase_steps: {default: 0, description: "sim: sub-exposures of the phase scheme (0 = the scene's)"}
+  takes: {default: 1, description: "calibration: raw frames averaged per moment frame"}
+  smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
+  b0: {default: measured, description: "calibration: b0 measured or estimated"}
+  min_signal: {default: 1.0, description: "calibration: b0 at or below this is no_signal [DN]; 14 = above this sensor's |b0| noise floor"}
+  method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
+  out_dir: {default: $(dirname)/../build-run/output/stability, description: "file writer output folder"}
+  every_n: {default: 30, description: "file writer: every n-th range frame"}
+  formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}
+  interval_s: {default: 1, description: "monitor: statistics interval [s]"}
+include:
+  - file: include/pipeline.yaml
+nodes:
+  - name: sim
+    type: sim
+    params:
+      scene: $(arg scene)
+      camera: $(arg camera)
+      seed: $(arg seed)
+      rate: $(arg rate)
+      realtime: $(arg realtime)
+      threads: $(arg threads)
+      plan_topic: $(arg plan_topic)
+      base_frequency_hz: $(arg base_frequency_hz)
+      order: $(arg order)
+      exposure_s: $(arg exposure_s)
+      zeroth_moment: $(arg zeroth_moment)
+      phase_scheme: $(arg phase_scheme)
+      phase_steps: $(arg phase_steps)
+    restart: on-failure
