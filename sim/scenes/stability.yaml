@@ -9,7 +9,7 @@
 # point (x, y, z) lands on u = 159.5 − 212.3·y/x, v = 119.5 − 212.3·z/x.
 #   (c) normal : grey wall, x = 3.0 m, y ∈ [−2.8, 0.9] m, z ∈ [−2, 2] m (albedo 0.8).
 #   (a) 10:1   : matt black patch 5 mm in front of the wall, y ∈ [−2.1, −0.9], z ∈ [−0.9, 0.9]
-#                (albedo 0.05): u ∈ [223, 308], v ∈ [56, 183] at 320×240 (the image's right).
+#                (albedo 0.065): u ∈ [223, 308], v ∈ [56, 183] at 320×240 (the image's right).
 #   (b) bright : retro-reflective-ish sign at x = 1.0 m, y ∈ [−0.15, 0.25], z ∈ [−0.55, −0.15]
 #                (albedo 1.0): u ∈ [106, 191], v ∈ [151, 236] (lower middle).
 #   (d) sky    : nothing for y > 0.9 m: the left columns u < 96 see no surface (zero signal).
@@ -18,17 +18,20 @@
 # in-phase bucket up to ≈ 2e4·w e; ambient 2e5 e/s · 1e-3 s · ½ = 100 e; full well 20000 e;
 # w = P·ρ/π·cos θ_i/d², power P = 8):
 #   (c) wall centre     : w = 8·0.8/π/9 = 0.226 → 2260 e mean, 4500 e peak: shot-noise SNR ≈ 40.
-#   (a) black patch     : d² = 9 + 1.5² = 11.25, cos θ_i = 0.894: w = 8·0.05/π·0.894/11.25 =
-#                         0.0101 → ≈ 100 e mean per quad. Noise per quad σ = sqrt(100 + 100
-#                         ambient + 6² read) ≈ 15.4 e; |b_1| ≈ (8/π²)·100 e over σ_b1 ≈ 2σ (two
-#                         bucket differences) gives ≈ 5:1 per take raw; the calibration's 0.6 px
-#                         Gaussian (Σ w² ≈ 0.25 → noise × ½) brings it to ≈ 10:1. The test
-#                         measures it: |mean b_1| / σ(b_1) over 16 takes, 10 ± 2 (SNR definition
-#                         in tests/stability_test.cpp and docs/pipeline.md).
+#   (a) black patch     : d² = 9 + 1.5² = 11.25, cos θ_i = 0.894: w = 8·0.065/π·0.894/11.25 =
+#                         0.0132 → ≈ 130 e mean per quad. Noise per quad σ = sqrt(130 + 100
+#                         ambient + 6² read) ≈ 16.3 e; |b_1| ≈ (8/π²)·130 e against σ_b1 ≈ 2σ
+#                         (two bucket differences) gives ≈ 6:1 per take raw, and the calibration's
+#                         0.6 px Gaussian (Σ w² ≈ 0.25 → noise × ½) ≈ 12:1 by this estimate, which
+#                         ignores the phase scheme's and the fixed pattern's share. The test
+#                         measures 10.2: |mean b_1| / σ(b_1) over 16 takes, asserted 10 ± 2 (SNR
+#                         definition in tests/stability_test.cpp and docs/pipeline.md). The albedo
+#                         was chosen for it (0.05 gave 8.4).
 #   (b) sign at 1.0 m   : w = 8·1.0/π·cos θ_i/d² ≈ 2.55·0.93/1.1 ≈ 2.1 → ≈ 21000 e mean per
 #                         quad, above the 20000 e full well: the raw buckets clip at the ADC
 #                         maximum (the sim writes 2^12 − 1 = 4095 DN for a full well).
-#   (d) sky             : ambient only (100 e per quad, no modulation): b_0 ≈ 0, no return.
+#   (d) sky             : ambient only (100 e per quad, no modulation): no return; the measured
+#                         b_0 = |b_0 / c_0| reads its noise, ≈ 4 DN (docs/pipeline.md "Stability").
 # Edges between regions are mixed pixels (two returns in one pixel); the test leaves a 2 px band.
 # No interreflection (max_bounces 0): the sign would light the wall by ~1e-3 of the direct light,
 # which changes nothing here and costs render time.
