@@ -98,17 +98,19 @@ def pareto_front(points):
 
 
 def frequency_schedule(rows):
-    """{m: base frequency [Hz]} that the charts show: per m the frequency with the most rows
-    (ties: the lowest). A suite picks f per m (m·f within the light's modulation limit), and may
-    add off-schedule frequencies for some m; those appear as extra points, not as the line."""
-    counts = {}
+    """{m: base frequency [Hz]} that the charts show: per m the frequency with the most rows;
+    ties go to the frequency with the most rows over all m (the suite's main one), then the
+    lowest. A suite picks f per m (m·f within the light's modulation limit) and may add
+    off-schedule frequencies for some m; those appear as extra points, not as the line."""
+    counts, overall = {}, {}
     for r in rows:
         key = (r["m"], r["base_frequency_hz"])
         counts[key] = counts.get(key, 0) + 1
+        overall[key[1]] = overall.get(key[1], 0) + 1
     schedule = {}
-    for (m, f), n in sorted(counts.items()):
-        if m not in schedule or n > counts[(m, schedule[m])]:
-            schedule[m] = f
+    for m in sorted({m for m, _ in counts}):
+        candidates = [f for (mm, f) in counts if mm == m]
+        schedule[m] = max(candidates, key=lambda f: (counts[(m, f)], overall[f], -f))
     return schedule
 
 

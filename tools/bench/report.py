@@ -173,7 +173,7 @@ def scene_summary(run, scene):
             if best[key] > 0:
                 ratio = f"{own[key] / best[key]:.2f}"
             else:
-                ratio = "1.00" if own[key] == 0 else "∞"
+                ratio = "1.00" if own[key] == 0 else "–"  # best is 0: a ratio says nothing
         out.append((label, f"{best['method']} m={best['m']}", fmt(best[key]), own_text, ratio))
     head = (
         f"### {scene} ({run.scene_kind(scene)})\n\n"

@@ -92,6 +92,9 @@ class ParetoFrontTest(unittest.TestCase):
         ]
         schedule = charts.frequency_schedule(rows)
         self.assertEqual(schedule, {3: 23e6, 5: 20e6})
+        # A tie at m = 4 (one row each) goes to 23 MHz, the frequency with most rows overall.
+        tie = rows + [{"m": 4, "snr_level": 30.0, "base_frequency_hz": f} for f in (16e6, 23e6)]
+        self.assertEqual(charts.frequency_schedule(tie)[4], 23e6)
         self.assertEqual(len(charts.on_schedule(rows, schedule)), 3)
         self.assertEqual(charts.fmt_schedule({2: 23e6, 3: 23e6, 4: 23e6, 5: 20e6}),
                          "f = 23 MHz (m 2–4), 20 MHz (m 5)")  # fmt: skip
