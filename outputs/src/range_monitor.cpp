@@ -15,6 +15,14 @@ double RangeMonitorReport::flagged_share() const noexcept {
   return static_cast<double>(pixels - status_pixels[0]) / static_cast<double>(pixels);
 }
 
+double RangeMonitorReport::usable_share() const noexcept {
+  if (pixels == 0) return 0.0;
+  std::uint64_t usable = 0;
+  for (std::size_t s = 0; s < status_pixels.size(); ++s)
+    if (range_is_usable(static_cast<std::uint8_t>(s))) usable += status_pixels[s];
+  return static_cast<double>(usable) / static_cast<double>(pixels);
+}
+
 void RangeMonitor::ErrorAccumulator::add(double error_m) noexcept {
   sum_m += error_m;
   ++count;
@@ -152,6 +160,7 @@ std::string format_report(const std::string& camera, const RangeMonitorReport& r
     out += " | no range frames";
     return out;
   }
+  append(out, " | usable %.1f%%", 100.0 * r.usable_share());
   append(out, " | flagged %.1f%%", 100.0 * r.flagged_share());
   // The flagged statuses, largest first, at most four.
   std::array<std::size_t, kStatusBuckets> order{};

@@ -114,6 +114,7 @@ TEST(RangeMonitor, ErrorsAgainstGroundTruthWithMasks) {
   EXPECT_EQ(r.status_pixels[3], 1U);
   EXPECT_EQ(r.status_pixels[4], 1U);
   EXPECT_NEAR(r.flagged_share(), 3.0 / 8.0, 1e-12);
+  EXPECT_NEAR(r.usable_share(), 6.0 / 8.0, 1e-12);  // ok ×5 + biased: flagged, yet usable
   // Usable: |errors| 0.010, 0.020, 0.030, 0.060, 0.002 → MAE 0.0244, median 0.020.
   ASSERT_EQ(r.usable.pixels, 5U);
   EXPECT_NEAR(r.usable.mae_m, 0.0244, 2e-6);  // float range values: ~1e-7 m rounding each
@@ -126,7 +127,7 @@ TEST(RangeMonitor, ErrorsAgainstGroundTruthWithMasks) {
 
   const std::string line = format_report("tof0", r);
   EXPECT_NE(line.find("tof0 "), std::string::npos) << line;
-  EXPECT_NE(line.find("flagged 37.5%"), std::string::npos) << line;
+  EXPECT_NE(line.find("usable 75.0% | flagged 37.5%"), std::string::npos) << line;
   EXPECT_NE(line.find("no_signal 12.5%"), std::string::npos) << line;
   EXPECT_NE(line.find("saturated 12.5%"), std::string::npos) << line;
   EXPECT_NE(line.find("MAE 24.4 mm"), std::string::npos) << line;

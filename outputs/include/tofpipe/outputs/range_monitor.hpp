@@ -50,6 +50,9 @@ struct RangeMonitorReport {
 
   /// Share of pixels with status ≠ ok, [0, 1].
   double flagged_share() const noexcept;
+  /// Share of pixels whose range is a measurement (range_is_usable: ok, biased, merged_returns),
+  /// [0, 1]. Not 1 − flagged: biased pixels are flagged (B was repaired) yet usable.
+  double usable_share() const noexcept;
 };
 
 class RangeMonitor {
@@ -87,9 +90,9 @@ class RangeMonitor {
 };
 
 /// The monitor's one line, e.g.
-/// "tof0 30.0 fps | latency p50 12.1 ms p99 18.4 ms | drops 0 | flagged 3.2% (no_signal 2.9%,
-///  saturated 0.3%) | MAE 4.1 mm, median 2.8 mm (76800 px) | multipath MAE 9.0 mm, median 6.1 mm
-///  (2100 px) | truth 30/30"
+/// "tof0 30.0 fps | latency p50 12.1 ms p99 18.4 ms | drops 0 | usable 96.8% | flagged 3.2%
+///  (no_signal 2.9%, saturated 0.3%) | MAE 4.1 mm, median 2.8 mm (76800 px) | multipath MAE
+///  9.0 mm, median 6.1 mm (2100 px) | truth 30/30"
 /// or "... | no ground truth" when none arrived in the window, or "... | ground truth not matched
 /// (kept: last 8)" when it arrived but no range frame found its own (latency beyond the ring).
 std::string format_report(const std::string& camera, const RangeMonitorReport& report);
