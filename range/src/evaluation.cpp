@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -26,6 +27,14 @@
 #endif
 
 namespace tofpipe::range {
+namespace {
+// CPU time of the calling thread [s] (process() runs on it; with threads = 1 that is all of it).
+double thread_cpu_seconds() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+}  // namespace
 namespace {
 
 constexpr core::Method kAllMethods[] = {core::Method::naive,     core::Method::two_frequency,
@@ -263,10 +272,12 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     RangePipeline pipeline;
     pipeline.prepare(config, width, height, m, f);
     Accumulator all, multi;
-    double seconds = 0;
+    double seconds = 0, cpu_seconds = 0;
     for (std::size_t i = 0; i < moments.size(); ++i) {
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = thread_cpu_seconds();
       pipeline.process(*moments[i], *out, nullptr);
+      cpu_seconds += thread_cpu_seconds() - c0;
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const msgs::GroundTruth& t = *truths[i];
       for (std::size_t p = 0; p < n; ++p) {
@@ -284,6 +295,7 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     me.all = all.finish();
     me.multipath = multi.finish();
     me.process_ms = 1e3 * seconds / double(moments.size());
+    me.process_cpu_ms = 1e3 * cpu_seconds / double(moments.size());
     result.methods.push_back(me);
     say(options, std::string(core::to_string(method)) + ": MAE " +
                      std::to_string(me.all.mae_m * 100) + " cm");
@@ -349,12 +361,13 @@ std::string format_json(const EvaluationResult& r) {
   std::string text = head;
   for (std::size_t i = 0; i < r.methods.size(); ++i) {
     const auto& me = r.methods[i];
-    char ms[64];
+    char ms[64], cpu[64];
     std::snprintf(ms, sizeof ms, "%.4g", me.process_ms);
+    std::snprintf(cpu, sizeof cpu, "%.4g", me.process_cpu_ms);
     text += std::string(i ? ", " : "") + "{\"method\": \"" +
             std::string(core::to_string(me.method)) + "\", \"process_ms\": " + ms +
-            ", \"all\": " + json_stats(me.all) + ", \"multipath\": " + json_stats(me.multipath) +
-            "}";
+            ", \"process_cpu_ms\": " + cpu + ", \"all\": " + json_stats(me.all) +
+            ", \"multipath\": " + json_stats(me.multipath) + "}";
   }
   return text + "]}\n";
 }

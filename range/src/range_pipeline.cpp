@@ -327,8 +327,9 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
         b[j] = {in.moments_re[j * n + p], j == 0 ? 0.0f : in.moments_im[j * n + p]};
       const std::span<core::Complex<float>> work(b.data(), m_ + 1);
       if (b[0].real() > 0.0f) {
-        if (!core::levinson_shifted<float>(work, params.relative_bias * b[0].real())
-                 .positive_definite)
+        // Biased already (calibration node) unless B − (1 − kBiasAcceptance)·ε·b₀·I fails.
+        const float accept = params.relative_bias * float(1.0 - core::kBiasAcceptance);
+        if (!core::levinson_shifted<float>(work, accept * b[0].real()).positive_definite)
           core::bias<float>(work, params.relative_bias, params.bias_mode);
         const auto model = core::smoothed_bounds_prepare<float>(
             std::span<const core::Complex<float>>(work), params.confidence_poisson_r);

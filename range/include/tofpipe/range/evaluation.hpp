@@ -58,6 +58,8 @@ struct MethodEvaluation {
   ErrorStatistics all;        ///< every scene pixel
   ErrorStatistics multipath;  ///< multipath pixels only
   double process_ms = 0;      ///< mean RangePipeline::process time per frame (this machine)
+  /// mean CPU time of the calling thread in process() per frame [ms] (all of it with threads = 1)
+  double process_cpu_ms = 0;
 };
 
 struct EvaluationResult {
