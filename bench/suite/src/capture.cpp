@@ -47,7 +47,13 @@ calibration::CalibrationTable record_table(const sim::Scene& scene, double expos
   setup.cameras.at(0) = scene.cameras.at(0);
   setup.lights.at(0).device = 0;
   setup.render.seed = scene.render.seed;
-  for (auto& r : setup.synthetic_returns) r.weight /= exposure_scale;
+  // The table's own noise is a per-pixel systematic error of every frame calibrated with it, so
+  // it must stay below the frames' noise: above scale 1 the table is recorded at the scaled
+  // exposure too (the full well grew with it, configure()), gaining √scale in SNR like the
+  // frames; below scale 1 the Dirac's weight is raised by 1/scale so that the table keeps the
+  // electrons of the scene's own exposure (a table is recorded once, at a good SNR).
+  if (exposure_scale < 1)
+    for (auto& r : setup.synthetic_returns) r.weight /= exposure_scale;
   sim::validate_scene(setup);
   sim::Simulator simulator(setup, {});
   simulator.prepare();

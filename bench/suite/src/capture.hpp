@@ -29,7 +29,8 @@ struct CalibratedFrames {
 };
 
 /// Records the calibration table of `scene`'s camera (sim/scenes/calibration.yaml's Dirac seen by
-/// it, its weight divided by `exposure_scale` so the table's exposure matches the capture's),
+/// it at the capture's exposure; below scale 1 its weight is divided by the scale, so the table
+/// never has fewer electrons than at the scene's own exposure),
 /// then renders `frames` output frames of camera.capture.takes takes through the
 /// CalibrationPipeline (smoothing σ [px]). `rendered`: a prepared Simulator of the same scene
 /// (the render is reused) or null. Throws std::runtime_error when the table does not validate or

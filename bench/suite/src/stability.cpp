@@ -5,6 +5,7 @@
 // independent) and each method's RangePipeline run as in the sweep.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -183,6 +184,14 @@ std::vector<StabilityRow> run_stability(const Suite& suite, const RunOptions& op
         if (reports_two) row.success_rate_both = double(both) / double(n);
         row.snr_measured = achieved;
         rows.push_back(row);
+      }
+      if (options.log) {
+        char line[200];
+        std::snprintf(line, sizeof line,
+                      "stability %s m=%u separation %.3g m, snr %.4g (measured %.4g, exposure x "
+                      "%.4g), strength %.3g",
+                      map.c_str(), m, separation, snr, achieved, scale, strength);
+        options.log(line);
       }
       if (cell_done) cell_done();
     };
