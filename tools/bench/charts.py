@@ -36,7 +36,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter  # noqa: E402
@@ -173,12 +173,12 @@ class ChartSet:
         self.notes = []
         os.makedirs(folder, exist_ok=True)
 
-    def save(self, fig, name, caption):
+    def save(self, fig, name, caption, dpi=120):
         _plain_log_axes(fig)
         for ext in ("png", "svg"):
             fig.savefig(
                 os.path.join(self.folder, f"{name}.{ext}"),
-                dpi=120,
+                dpi=dpi,
                 bbox_inches="tight",
                 metadata={"Date": None} if ext == "svg" else None,
             )
@@ -815,6 +815,9 @@ def chart_error_maps(run, scenes, charts):
         )
         return
     clip_cm = 5.0
+    # Error bands [cm] rather than a continuous scale: easier to read off a pixel, and few
+    # distinct colours keep the PNG (and the SVG's embedded image) small.
+    bands_cm = [0, 0.25, 0.5, 1, 2, 3, clip_cm]
     fig, axes = plt.subplots(
         len(cells),
         len(COMPARED),
@@ -822,8 +825,9 @@ def chart_error_maps(run, scenes, charts):
         squeeze=False,
         layout="constrained",
     )
-    cmap = matplotlib.colormaps["magma"].copy()
-    cmap.set_bad("#9ecae1")
+    cmap = matplotlib.colormaps["magma"].resampled(len(bands_cm) - 1).copy()
+    cmap.set_over("white")
+    cmap.set_bad("#969696")
     image = None
     for ri, (scene, m, maps) in enumerate(cells):
         for ci, (method, err) in enumerate(zip(COMPARED, maps)):
@@ -835,19 +839,25 @@ def chart_error_maps(run, scenes, charts):
             else:
                 valid = err >= 0
                 shown = np.ma.masked_where(~valid, err * CM_PER_M)
-                image = ax.imshow(shown, cmap=cmap, vmin=0, vmax=clip_cm, interpolation="nearest")
+                image = ax.imshow(
+                    shown,
+                    cmap=cmap,
+                    norm=BoundaryNorm(bands_cm, cmap.N),
+                    interpolation="nearest",
+                )
                 mae = float(err[valid].mean() * CM_PER_M) if valid.any() else float("nan")
                 ax.set_xlabel(f"MAE {mae:.3g} cm, {valid.mean():.0%} valid", fontsize=7)
             ax.set_title(f"{scene} ({run.scene_kind(scene)}), m={m}: {method}", fontsize=8)
     if image is not None:
         cbar = fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.6, aspect=30, extend="max")
-        cbar.set_label(f"|range error| [cm], clipped at {clip_cm:g} cm; light blue = invalid")
+        cbar.set_label(f"|range error| [cm] (white: above {clip_cm:g} cm; grey: invalid pixel)")
     fig.suptitle("Per-pixel |range error| of Pisarenko, MESE and adaptive on each scene")
     charts.save(
         fig,
         "sparse_vs_diffuse_maps",
         "Where in the image each model fails: bright pixels are large errors (multipath corners, "
-        "edges), light blue pixels were flagged invalid.",
+        "edges; white: over 5 cm), grey pixels were flagged invalid.",
+        dpi=80,  # per-pixel noise does not compress: 80 dpi keeps the file ~1/2 the size
     )
 
 

@@ -317,7 +317,7 @@ def stability_section(run):
             finite = grid[grid == grid]
             mean = f"{finite.mean():.2f}" if finite.size else "–"
             body.append([method, m, mhz(f), f"{z:g}"] + cells + [mean])
-        body_findings = _stability_findings(panels, ys, ylabel)
+        body_findings = _stability_findings(panels, ylabel)
         title = (
             "separation × SNR (limit per SNR)"
             if map_name == "separation_snr"
@@ -327,30 +327,42 @@ def stability_section(run):
     return "\n".join(parts)
 
 
-def _stability_findings(panels, ys, ylabel):
-    """One bullet per extreme of the y axis (lowest, highest): who resolves the closest returns."""
+def _stability_findings(panels, ylabel):
+    """Bullets: the closest separation any method resolves (and where), the best mean success,
+    the methods that never reach RESOLVE_RATE anywhere on the map."""
+    limits, means, never = [], [], []
+    for method, m, f, z, xs, yvals, grid in panels:
+        name = f"{method} (m={m})"
+        reached = False
+        for y, success in zip(yvals, grid):
+            pairs = [(x, s) for x, s in zip(xs, success) if s == s]  # drop NaN gaps
+            limit = charts_mod.resolution_limit(
+                [p[0] for p in pairs], [p[1] for p in pairs], RESOLVE_RATE
+            )
+            if limit is not None:
+                limits.append((limit, name, y))
+                reached = True
+        finite = grid[grid == grid]
+        if finite.size:
+            means.append((float(finite.mean()), name))
+        if not reached:
+            never.append(name)
     lines = []
-    for y in sorted({ys[0], ys[-1]}):
-        limits = []
-        for method, m, f, z, xs, yvals, grid in panels:
-            if y in yvals:
-                success = list(grid[yvals.index(y)])
-                pairs = [(x, s) for x, s in zip(xs, success) if s == s]
-                limit = charts_mod.resolution_limit(
-                    [p[0] for p in pairs], [p[1] for p in pairs], RESOLVE_RATE
-                )
-                limits.append((limit, f"{method} (m={m})"))
-        reached = sorted((lim, name) for lim, name in limits if lim is not None)
-        never = [name for lim, name in limits if lim is None]
-        if reached:
-            best = [name for lim, name in reached if lim == reached[0][0]]
-            text = f"- {ylabel} {y:g}: closest resolved separation {reached[0][0] * 100:.3g} cm by "
-            text += ", ".join(best)
-        else:
-            text = f"- {ylabel} {y:g}: no method reaches {RESOLVE_RATE:.0%} success"
-        if never and reached:
-            text += f"; never {RESOLVE_RATE:.0%}: " + ", ".join(never)
-        lines.append(text + ".")
+    if limits:
+        best = min(lim for lim, _, _ in limits)
+        where = {}
+        for lim, name, y in limits:
+            if lim == best:
+                where.setdefault(name, []).append(f"{y:g}")
+        at = "; ".join(f"{n} at {ylabel} {', '.join(v)}" for n, v in where.items())
+        lines.append(
+            f"- Closest separation resolved (≥ {RESOLVE_RATE:.0%}): {best * 100:.3g} cm, {at}."
+        )
+    if means:
+        top = max(means)
+        lines.append(f"- Highest mean success over the map: {top[1]}, {top[0]:.2f}.")
+    if never:
+        lines.append(f"- Never ≥ {RESOLVE_RATE:.0%} anywhere on the map: {', '.join(never)}.")
     return "\n".join(lines) + "\n\n" if lines else ""
 
 
