@@ -416,8 +416,42 @@ def chart_error_vs_snr(run, scene, charts):
         fig,
         f"error_vs_snr_{scene}",
         f"{scene}: how far each method's RMSE sits above the Cramér–Rao bound (dashed) as SNR "
-        "grows; a line flattening above the bound is a bias floor (multipath), not noise.",
+        "grows; a line flattening above the bound is a bias floor (multipath), not noise."
+        + _snr_finding(rows),
     )
+
+
+def _snr_finding(rows):
+    """' At SNR 180 (m=4) the lowest RMSE is mese's 1.9 cm, 25x the bound.' or ''."""
+    top = max(rows, key=lambda r: r["snr_measured"])
+    at_top = [
+        r
+        for r in rows
+        if r["m"] == top["m"] and r["snr_level"] == top["snr_level"] and r["all_rmse_m"] is not None
+    ]
+    best = min(at_top, key=lambda r: r["all_rmse_m"])
+    text = (
+        f" At measured SNR {best['snr_measured']:.3g} (m={best['m']}) the lowest RMSE is "
+        f"{best['method']}'s {best['all_rmse_m'] * CM_PER_M:.3g} cm"
+    )
+    if best["crlb_range_m"]:
+        text += f", {best['all_rmse_m'] / best['crlb_range_m']:.3g}× the bound"
+    return text + "."
+
+
+def _within_finding(run, scene, chosen, schedule, snr):
+    """' Most pixels within 1 cm: adaptive, 95.3 %.' from results.csv at the charted m, or ''."""
+    rows = []
+    for method, m in chosen.items():
+        rows += [
+            r
+            for r in run.rows(scene=scene, method=method, m=m, snr_level=snr)
+            if r["base_frequency_hz"] == schedule.get(m) and r["all_within_1cm"] is not None
+        ]
+    if not rows:
+        return ""
+    best = max(rows, key=lambda r: r["all_within_1cm"])
+    return f" Most pixels within 1 cm: {best['method']}, {best['all_within_1cm']:.1%}."
 
 
 def chart_error_vs_m(run, scene, charts):
@@ -562,7 +596,8 @@ def chart_error_cdf(run, scene, charts):
         fig,
         f"error_cdf_{scene}",
         f"{scene}: read the share of pixels below 1/2/5 cm where each curve crosses the dotted "
-        f"lines; the right tail is the outliers ({fmt_snr(snr)}).",
+        f"lines; the right tail is the outliers ({fmt_snr(snr)})."
+        + _within_finding(run, scene, chosen, schedule, snr),
     )
 
 
