@@ -30,15 +30,16 @@ void GaussianSmoother::prepare(std::uint32_t width, std::uint32_t height, float 
   normaliser_.assign(n, 1.0f);
   weighted_.assign(n, 0.0f);
   row_pass_.assign(n, 0.0f);
-  result_.assign(n, 0.0f);
+  result_.assign(width, 0.0f);
 }
 
-void GaussianSmoother::convolve(const float* src, float* dst) noexcept {
+void GaussianSmoother::convolve(const float* src, float* dst, float* finish) noexcept {
   const int w = int(width_), h = int(height_), r = radius_;
   const float* g = kernel_.data() + r;  // g[k], k = −r..r
   float* tmp = row_pass_.data();
   // Horizontal: the border columns with the clipped kernel, the interior k-outer so the x loop
-  // vectorises; both add the terms in ascending k, so the sums are the same bit for bit.
+  // vectorises; both add the terms in ascending k (the same sums: bit for bit at σ = 0.6 px on
+  // 320×240; with wider kernels GCC's FMA contraction of the two loops may differ by 1 ulp).
   const int interior_begin = std::min(r, w), interior_end = std::max(interior_begin, w - r);
   const auto border = [&](const float* in, float* out, int x) noexcept {
     const int lo = std::max(-r, -x), hi = std::min(r, w - 1 - x);
@@ -60,12 +61,21 @@ void GaussianSmoother::convolve(const float* src, float* dst) noexcept {
   }
   for (int y = 0; y < h; ++y) {
     const int lo = std::max(-r, -y), hi = std::min(r, h - 1 - y);
-    float* out = dst + std::size_t(y) * w;
+    // With `finish`, the row goes to a one-row scratch and straight into the normalisation.
+    float* out = finish ? dst : dst + std::size_t(y) * w;
     std::fill_n(out, w, 0.0f);
     for (int k = lo; k <= hi; ++k) {
       const float gk = g[k];
       const float* in = tmp + std::size_t(y + k) * w;
       for (int x = 0; x < w; ++x) out[x] += gk * in[x];
+    }
+    if (finish) {
+      const std::size_t row = std::size_t(y) * w;
+      const float* weight = weight_.data() + row;
+      const float* normaliser = normaliser_.data() + row;
+      float* plane = finish + row;
+      for (int x = 0; x < w; ++x)
+        if (weight[x] > 0 && normaliser[x] > 0) plane[x] = out[x] / normaliser[x];
     }
   }
 }
@@ -73,7 +83,7 @@ void GaussianSmoother::convolve(const float* src, float* dst) noexcept {
 bool GaussianSmoother::set_mask(std::span<const std::uint8_t> valid) noexcept {
   if (valid.size() != weight_.size() || weight_.empty()) return false;
   for (std::size_t p = 0; p < valid.size(); ++p) weight_[p] = valid[p] ? 1.0f : 0.0f;
-  convolve(weight_.data(), normaliser_.data());
+  convolve(weight_.data(), normaliser_.data(), nullptr);
   return true;
 }
 
@@ -82,9 +92,9 @@ bool GaussianSmoother::smooth(std::span<float> plane) noexcept {
   const std::size_t n = plane.size();
   // Invalid pixels may hold anything (even NaN): they contribute an exact 0.
   for (std::size_t p = 0; p < n; ++p) weighted_[p] = weight_[p] > 0 ? plane[p] : 0.0f;
-  convolve(weighted_.data(), result_.data());
-  for (std::size_t p = 0; p < n; ++p)
-    if (weight_[p] > 0 && normaliser_[p] > 0) plane[p] = result_[p] / normaliser_[p];
+  // The vertical pass of row y reads only the row pass, so the result is written into the
+  // plane row by row (no full-size result buffer).
+  convolve(weighted_.data(), result_.data(), plane.data());
   return true;
 }
 

@@ -30,8 +30,9 @@ class GaussianSmoother {
   int radius() const noexcept { return radius_; }
 
  private:
-  // Separable pass of src into dst (horizontal then vertical).
-  void convolve(const float* src, float* dst) noexcept;
+  // Separable pass of src into dst (horizontal then vertical). With `finish` (a plane), dst is
+  // one row of scratch and each finished row is normalised into `finish` where weight > 0.
+  void convolve(const float* src, float* dst, float* finish) noexcept;
 
   std::uint32_t width_ = 0, height_ = 0;
   int radius_ = 0;
@@ -40,7 +41,7 @@ class GaussianSmoother {
   std::vector<float> normaliser_;  // Σ g·w per pixel
   std::vector<float> weighted_;    // w·v
   std::vector<float> row_pass_;    // horizontal pass
-  std::vector<float> result_;
+  std::vector<float> result_;      // one row of the vertical pass
 };
 
 }  // namespace tofpipe::calibration
