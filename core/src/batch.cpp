@@ -202,9 +202,16 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
 }
 
 PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const noexcept {
-  PixelResult result = solve_unfinished(b);
-  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1) || !all_finite_pixel(b))
-    return result;  // bad_parameter / invalid_measurement, nothing to finish
+  PixelResult result;
+  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1)) {
+    result.status = PixelStatus::bad_parameter;
+    return result;
+  }
+  if (!all_finite_pixel(b)) {
+    result.status = PixelStatus::invalid_measurement;
+    return result;
+  }
+  result = solve_method(b);
   finish(b, result);
   return result;
 }
@@ -220,6 +227,11 @@ PixelResult BatchSolver::solve_unfinished(std::span<const Complex<float>> b) con
     result.status = PixelStatus::invalid_measurement;
     return result;
   }
+  return solve_method(b);
+}
+
+PixelResult BatchSolver::solve_method(std::span<const Complex<float>> b) const noexcept {
+  PixelResult result;
   switch (params_.method) {
     case Method::naive:
       result = solve_naive(b);
@@ -708,6 +720,13 @@ void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
   const int size = params_.m + 1;
   std::array<PixelResult, kTile> results;
   std::array<Complex<float>, kMaxSize> b{};
+  if (!params_.compute_confidence) {
+    // Nothing to batch: straight through, pixel by pixel.
+    const std::array<std::span<const float>, kMaxSize> re = moments.re, im = moments.im;
+    for (std::size_t p = 0; p < n; ++p)
+      write_output(out, p, solve_pixel(gather_pixel(re, im, size, p, b)));
+    return;
+  }
   for (std::size_t start = 0; start < n; start += kTile) {
     const std::size_t count = std::min(kTile, n - start);
     std::array<std::span<const float>, kMaxSize> re{}, im{};

@@ -190,6 +190,7 @@ class BatchSolver {
   void finish(std::span<const Complex<float>> b, PixelResult& result,
               bool with_confidence = true) const noexcept;
   PixelResult solve_unfinished(std::span<const Complex<float>> b) const noexcept;
+  PixelResult solve_method(std::span<const Complex<float>> b) const noexcept;
   void confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
                        const std::array<std::span<const float>, kMaxSize>& im,
                        std::span<PixelResult> results) const noexcept;
