@@ -83,6 +83,8 @@ int run_bench(const BenchArguments& a) {
     options.progress = [bar](std::uint64_t done, std::uint64_t total) { (*bar)(done, total); };
   }
   if (a.verbose) options.log = [](const std::string& line) { std::cerr << "  " << line << "\n"; };
+  // Meta (git commit, date) as of the start: the tree may move while a long suite runs.
+  const bench::RunMeta meta = bench::collect_meta(suite, TOFPIPE_SOURCE_DIR);
   bench::SuiteResult result;
   try {
     result = bench::run_suite(suite, options);
@@ -94,7 +96,7 @@ int run_bench(const BenchArguments& a) {
     return runtime::kExitRuntimeFailure;
   }
   try {
-    bench::write_outputs(a.out, result, bench::collect_meta(suite, TOFPIPE_SOURCE_DIR));
+    bench::write_outputs(a.out, result, meta);
   } catch (const std::exception& e) {
     std::cerr << "tofpipe bench: error: " << e.what() << "\n";
     return runtime::kExitRuntimeFailure;
