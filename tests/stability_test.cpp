@@ -25,14 +25,11 @@
 // normal wall's, and wrong returns (> 30 cm) marked by low confidence (< 5 % of the pixels with
 // confidence ≥ 0.5 are wrong).
 //
-// Zero signal: the calibration flags no_signal only for b_0 ≤ min_b0_signal, default 1 DN, which
-// is below the noise of |b_0| (an empty pixel reads ≈ 4 DN), so with the defaults the sky leaves
-// calibration ok / biased and only adaptive (its model selection tests b against the noise σ)
-// flags it; every other method reports a range on noise. That is a defect (docs/pipeline.md
-// "Stability"); the test asserts it for adaptive, asserts the sky's confidence is at least below
-// the wall's for the others, and runs every method a second time on the same take calibrated with
-// min_b0_signal = kNoiseFloorB0 (the calibration node's min_signal parameter), where every method
-// must flag the whole sky and still range the 10:1 patch.
+// Zero signal: with the calibration's default settings the sky is flagged no_signal for every
+// method: the calibration compares the measured |b_0| with k = 5 times its own noise σ(b_0),
+// computed per pixel from the raw buckets through the sensor noise model (docs/calibration.md
+// "No signal"; the sensor values are the scene camera's). An empty pixel's |b_0| is pure noise
+// (Rayleigh, ≈ 4 DN), which a fixed floor of 1 DN (min_b0_signal, the former test) did not catch.
 //
 // two_dirac needs m ≥ 4: at the scene's m = 3 its prepare() must refuse with a clear message, and
 // the whole chain runs a second time at m = 4, f = 20 MHz (80 MHz, inside the OPT8241 light limit)
@@ -94,12 +91,9 @@ constexpr std::uint32_t kSnrTakes = 16;                      // K single-take fr
 constexpr std::uint32_t kCalibrationTakes = 20;              // `tofpipe calibrate`'s default
 constexpr std::uint64_t kFirstCalibrationFrame = 1'000'000;  // as tofpipe calibrate
 constexpr int kErosionPx = 2;
-// The calibration's no_signal threshold b_0 ≤ min_b0_signal [calibrated DN] for the "noise floor"
-// runs (the calibration node's min_signal parameter). The default, 1, lies below the noise of
-// |b_0| itself: before biasing an empty (sky) pixel reads b_0 = 4.2 ± 1.1 and up to 10.7 (16 takes
-// × 5520 pixels, this sensor), the 10:1 patch 33.8 ± 2.3 and no less than 18.7. 14 lies in the
-// gap (geometric middle); docs/pipeline.md "Stability".
-constexpr float kNoiseFloorB0 = 14.0f;
+// Share of the 10:1 patch the no-signal test may flag: its b_0 (the low-frequency quads) is at
+// SNR ≈ 7 per pixel, not 10, so k = 5 flags a few % (docs/pipeline.md "Stability").
+constexpr double kDarkNoSignalShare = 0.05;
 // A consumer that trusts only pixels with confidence ≥ this (docs/pipeline.md "Stability").
 constexpr float kConfidenceCut = 0.5f;
 // An error above this is an outlier (a wrong return, not noise: 4σ of the 10:1 range noise) [m].
@@ -228,14 +222,13 @@ struct Captured {
   std::vector<Region> region;
   std::unique_ptr<msgs::GroundTruth> truth = std::make_unique<msgs::GroundTruth>();
   std::unique_ptr<msgs::MomentFrame> moments = std::make_unique<msgs::MomentFrame>();
-  // The same first take calibrated with min_b0_signal = kNoiseFloorB0.
-  std::unique_ptr<msgs::MomentFrame> floor_moments = std::make_unique<msgs::MomentFrame>();
   calibration::FrameStatistics calibration_statistics;
-  std::array<double, 5> snr{};                  // per Region
-  std::array<std::uint64_t, 5> count{};         // pixels per Region
-  double noise_sigma = 0;                       // per complex moment (BatchParams wants σ / √2)
+  std::array<double, 5> snr{};           // per Region
+  std::array<std::uint64_t, 5> count{};  // pixels per Region
+  std::array<double, 5> b0_snr{};  // per Region: mean of |b_0| / σ(b_0), one take, unsmoothed
+  double noise_sigma = 0;          // per complex moment (BatchParams wants σ / √2)
   std::array<double, 5> b0_mean{}, b0_sigma{};  // per Region: mean and temporal σ of b_0 (unbiased)
-  // b_0 before biasing (what min_b0_signal is compared with) over the K takes:
+  // b_0 before biasing over the K takes (no_signal pixels are not smoothed):
   double sky_b0_max = 0;            // the largest of a sky pixel
   double dark_b0_min = 1e30;        // the smallest of a 10:1 pixel
   std::uint64_t raw_saturated = 0;  // pixel·quads clipped in the ranged frame
@@ -258,20 +251,35 @@ Captured capture(const Config& config) {
 
   calibration::CalibrationConfig cal_config;  // the calibration node's defaults, 1 take
   cal_config.takes = 1;
-  calibration::CalibrationPipeline cal, floor_cal, unbiased_cal;
+  // The scene camera's sensor noise model (as the launch / tofpipe evaluate pass it).
+  const sim::SensorSpec& sensor = scene.cameras.at(0).sensor;
+  cal_config.conversion_gain_e_per_dn = float(sensor.conversion_gain_e_per_dn);
+  cal_config.read_noise_electrons = float(sensor.read_noise_electrons);
+  cal_config.black_level_dn = float(sensor.black_level_dn);
+  {
+    // |b_0| / σ(b_0) of the first take per region, as the no-signal test sees them.
+    calibration::MomentDemodulator demodulator;
+    demodulator.prepare(*raw, {.conversion_gain_e_per_dn = cal_config.conversion_gain_e_per_dn,
+                               .read_noise_electrons = cal_config.read_noise_electrons,
+                               .black_level_dn = cal_config.black_level_dn});
+    calibration::DemodulatedFrame d;
+    d.allocate(kWidth, kHeight, demodulator.plan().m);
+    if (demodulator.demodulate(*raw, d) != calibration::DemodulationResult::ok)
+      throw std::runtime_error("the scene's first take does not demodulate");
+    for (std::size_t p = 0; p < kPixels; ++p)
+      c.b0_snr[std::size_t(c.region[p])] +=
+          std::abs(std::complex<double>(d.re[p], d.im[p])) / std::sqrt(double(d.b0_variance[p]));
+    for (std::size_t r = 0; r < 5; ++r)
+      if (c.count[r] > 0) c.b0_snr[r] /= double(c.count[r]);
+  }
+  calibration::CalibrationPipeline cal, unbiased_cal;
   // b_0 as the no_signal test sees it: before biasing (raise_b0 lifts b_0 of most pixels).
   calibration::CalibrationConfig unbiased_config = cal_config;
   unbiased_config.apply_bias = false;
   unbiased_cal.prepare(unbiased_config, table, std::span(raw->quads.data(), raw->quad_count),
                        kWidth, kHeight);
-  calibration::CalibrationConfig floor_config = cal_config;
-  floor_config.min_b0_signal = kNoiseFloorB0;
-  floor_cal.prepare(floor_config, table, std::span(raw->quads.data(), raw->quad_count), kWidth,
-                    kHeight);
   cal.prepare(cal_config, std::move(table), std::span(raw->quads.data(), raw->quad_count), kWidth,
               kHeight);
-  if (floor_cal.push(*raw, *c.floor_moments) != calibration::PushResult::frame_ready)
-    throw std::runtime_error("calibration (noise floor) did not return a frame");
 
   // K single-take frames; the first is the one that is ranged.
   const std::uint32_t m = config.m;
@@ -627,8 +635,9 @@ TEST(Stability, SceneHasAllFourRegionsAndTheDarkPatchIsAt10To1) {
       "%.4g per complex moment\n",
       c.snr[std::size_t(Region::dark)], c.snr[std::size_t(Region::normal)], c.noise_sigma);
   for (Region r : kRegions)
-    std::printf("  %-6s b0 mean %8.3f  temporal sigma %7.3f\n", name(r), c.b0_mean[std::size_t(r)],
-                c.b0_sigma[std::size_t(r)]);
+    std::printf("  %-6s b0 mean %8.3f  temporal sigma %7.3f  |b0|/sigma(b0) one take %6.2f\n",
+                name(r), c.b0_mean[std::size_t(r)], c.b0_sigma[std::size_t(r)],
+                c.b0_snr[std::size_t(r)]);
   std::printf("  b0 before biasing over %u takes: sky max %.3f, dark min %.3f\n", kSnrTakes,
               c.sky_b0_max, c.dark_b0_min);
   for (Region r : kRegions) EXPECT_GE(c.count[std::size_t(r)], 200U) << name(r);
@@ -659,37 +668,31 @@ TEST(Stability, TheBrightSignClipsRawBucketsAndIsSaturatedInTheMomentFrame) {
   EXPECT_EQ(saturated_elsewhere, 0U) << "nothing but the sign saturates";
 }
 
-// Zero signal in the MomentFrame. With the calibration's default min_b0_signal (1 DN) an empty
-// pixel is NOT flagged: |b_0| of pure noise is ≈ 5.5 DN (see kNoiseFloorB0), so every sky pixel
-// leaves calibration ok / biased (reported as a defect, docs/pipeline.md "Stability"). Asserted:
-// that it is at least not called saturated, and that the threshold the calibration node already
-// has (min_signal) set above the noise floor flags the whole sky no_signal and keeps the 10:1
-// patch.
-TEST(Stability, ZeroSignalInTheMomentFrameNeedsTheNoiseFloorThreshold) {
+// Zero signal in the MomentFrame, with the calibration's default settings: every sky pixel is
+// flagged no_signal (|b_0| < 5·σ(b_0), docs/calibration.md "No signal"), and the 10:1 patch is
+// not: at most kDarkNoSignalShare of it (its b_0 is at SNR ≈ 7, see the regions test's print).
+TEST(Stability, ZeroSignalIsFlaggedInTheMomentFrameWithTheDefaultSettings) {
   const Captured& c = captured(kSceneCapture);
-  std::array<std::uint32_t, 11> sky_default{}, sky_floor{}, dark_floor{};
+  std::array<std::uint32_t, 11> sky_status{}, dark_status{};
   for (std::size_t p = 0; p < kPixels; ++p) {
-    if (c.region[p] == Region::sky) {
-      ++sky_default[std::min<std::size_t>(c.moments->status[p], 10)];
-      ++sky_floor[std::min<std::size_t>(c.floor_moments->status[p], 10)];
-    } else if (c.region[p] == Region::dark) {
-      ++dark_floor[std::min<std::size_t>(c.floor_moments->status[p], 10)];
-    }
+    if (c.region[p] == Region::sky)
+      ++sky_status[std::min<std::size_t>(c.moments->status[p], 10)];
+    else if (c.region[p] == Region::dark)
+      ++dark_status[std::min<std::size_t>(c.moments->status[p], 10)];
   }
   const std::uint64_t sky = c.count[std::size_t(Region::sky)];
   const std::uint64_t dark = c.count[std::size_t(Region::dark)];
   std::printf(
-      "moment frame, sky %llu px: min_b0_signal 1: no_signal %u, ok %u, biased %u; "
-      "min_b0_signal %.0f: no_signal %u; dark %llu px with it: no_signal %u\n",
-      static_cast<unsigned long long>(sky), sky_default[code(PixelStatus::no_signal)],
-      sky_default[code(PixelStatus::ok)], sky_default[code(PixelStatus::biased)],
-      double(kNoiseFloorB0), sky_floor[code(PixelStatus::no_signal)],
-      static_cast<unsigned long long>(dark), dark_floor[code(PixelStatus::no_signal)]);
-  EXPECT_EQ(sky_default[code(PixelStatus::saturated)], 0U);
-  EXPECT_EQ(sky_floor[code(PixelStatus::no_signal)], sky);
-  EXPECT_EQ(dark_floor[code(PixelStatus::no_signal)], 0U);
-  EXPECT_LT(c.sky_b0_max, kNoiseFloorB0);   // every empty pixel of every take below it
-  EXPECT_GT(c.dark_b0_min, kNoiseFloorB0);  // every 10:1 pixel of every take above it
+      "moment frame, default settings: sky %llu px: no_signal %u, ok %u, biased %u; dark %llu px: "
+      "no_signal %u\n",
+      static_cast<unsigned long long>(sky), sky_status[code(PixelStatus::no_signal)],
+      sky_status[code(PixelStatus::ok)], sky_status[code(PixelStatus::biased)],
+      static_cast<unsigned long long>(dark), dark_status[code(PixelStatus::no_signal)]);
+  EXPECT_EQ(sky_status[code(PixelStatus::no_signal)], sky);
+  EXPECT_LE(double(dark_status[code(PixelStatus::no_signal)]), kDarkNoSignalShare * double(dark));
+  // |b_0| / σ(b_0): noise in the sky (Rayleigh mean √(π/2) ≈ 1.25), well above 5 on the patch.
+  EXPECT_LT(c.b0_snr[std::size_t(Region::sky)], 2.0);
+  EXPECT_GT(c.b0_snr[std::size_t(Region::dark)], 6.0);
 }
 
 // ---- every method ------------------------------------------------------------------------------
@@ -741,18 +744,7 @@ TEST_P(StabilityMethods, EveryMethodFlagsSaturationAndZeroSignalAndWritesNoNaN) 
     const auto plain = run_method(c, *c.moments, method, m, dir);
     print(method, m, plain);
     check_measured_regions(method, plain);
-    if (method == Method::adaptive) {
-      check_sky_flagged(plain);  // its model selection tests b against the noise σ
-    } else {
-      // Defect (docs/pipeline.md "Stability"): the sky is ranged; only its confidence tells.
-      const RegionResult& sky = plain[std::size_t(Region::sky)];
-      EXPECT_LT(sky.mean_confidence(), plain[std::size_t(Region::normal)].mean_confidence());
-    }
-    // min_b0_signal above the noise floor: the sky is flagged for every method.
-    const auto floor = run_method(c, *c.floor_moments, method, m + "_floor", dir);
-    print(method, m + "_floor", floor);
-    check_measured_regions(method, floor);
-    check_sky_flagged(floor);
+    check_sky_flagged(plain);  // the calibration's no-signal test (docs/calibration.md)
   }
   fs::remove_all(dir);
 }

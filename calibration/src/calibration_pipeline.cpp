@@ -40,7 +40,15 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
     throw std::invalid_argument(
         fmt::format("calibration: min_b0_signal {} must be finite and >= 0", config.min_b0_signal));
 
-  demodulator_.prepare(quads, width, height);
+  if (!(config.no_signal_sigmas >= 0.0f) || !std::isfinite(config.no_signal_sigmas))
+    throw std::invalid_argument(
+        fmt::format("calibration: no_signal_sigmas {} must be finite and >= 0 (0 = off)",
+                    config.no_signal_sigmas));
+  // The noise fields are checked by the demodulator (message names the field and value).
+  demodulator_.prepare(quads, width, height,
+                       SensorNoise{.conversion_gain_e_per_dn = config.conversion_gain_e_per_dn,
+                                   .read_noise_electrons = config.read_noise_electrons,
+                                   .black_level_dn = config.black_level_dn});
   const MomentPlan& p = demodulator_.plan();
   if (config.m > p.m)
     throw std::invalid_argument(fmt::format(
@@ -79,6 +87,7 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   }
   status_.assign(n, 0);
   valid_.assign(n, 0);
+  weak_.assign(n, 0);
   if (config.smoothing_sigma_px > 0) smoother_.prepare(width, height, config.smoothing_sigma_px);
   check_.assign(n, 0.0f);
   const std::uint32_t bands = std::min(config.threads, height);
@@ -123,6 +132,22 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     statistics_.rejection.takes = 1;
   }
   const bool all_rejected = statistics_.rejection.all_rejected();
+  // σ²(b_0) of the mean over the K kept takes: Σ_t σ_t² / K² (the takes' noise is independent).
+  const float* variance = takes_[0].b0_variance.data();
+  if (config_.takes > 1 && !estimated && !all_rejected) {
+    float* v = mean_.b0_variance.data();
+    std::fill_n(v, n, 0.0f);
+    std::uint32_t kept = 0;
+    for (std::uint32_t t = 0; t < config_.takes; ++t) {
+      if (statistics_.rejection.rejected[t]) continue;
+      ++kept;
+      const float* vt = takes_[t].b0_variance.data();
+      for (std::size_t px = 0; px < n; ++px) v[px] += vt[px];
+    }
+    const float scale = 1.0f / (float(kept) * float(kept));
+    for (std::size_t px = 0; px < n; ++px) v[px] *= scale;
+    variance = v;
+  }
 
   out.header = first_header_;
   out.header.sequence = output_sequence_++;
@@ -146,11 +171,17 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     std::fill_n(re, n, 0.0f);
     std::fill_n(check, n, 0.0f);
   } else {
+    // The no-signal test in the same pass: |b_0| < k·σ(b_0), compared before the division by
+    // |c_0| (which scales both sides alike) and squared (no square root of the variance).
     const float* inverse0 = inverse_re_.data();
+    const float k2 = config_.no_signal_sigmas * config_.no_signal_sigmas;
+    std::uint8_t* weak = weak_.data();
     for (std::size_t px = 0; px < n; ++px) {
-      const float b0 = std::sqrt(mre[px] * mre[px] + mim[px] * mim[px]) * inverse0[px];
+      const float magnitude2 = mre[px] * mre[px] + mim[px] * mim[px];
+      const float b0 = std::sqrt(magnitude2) * inverse0[px];
       re[px] = b0;
       check[px] = b0 - b0;
+      weak[px] = std::uint8_t(magnitude2 < k2 * variance[px]);
     }
   }
   std::fill_n(im, n, 0.0f);
@@ -180,6 +211,8 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
       st = code(PixelStatus::invalid_measurement);
     else if (saturated[px])
       st = code(PixelStatus::saturated);
+    else if (!estimated && weak_[px])
+      st = code(PixelStatus::no_signal);
     zeroed += std::uint32_t(all_rejected || bad);
     status[px] = st;
     valid_[px] = st == code(PixelStatus::ok);

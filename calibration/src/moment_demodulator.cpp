@@ -1,6 +1,7 @@
 #include "tofpipe/calibration/moment_demodulator.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -15,27 +16,42 @@ void DemodulatedFrame::allocate(std::uint32_t w, std::uint32_t h, std::uint32_t 
   im.assign((m + 1) * n, 0.0f);
   ambient.assign(n, 0.0f);
   saturated.assign(n, 0);
+  b0_variance.assign(n, 0.0f);
 }
 
 void MomentDemodulator::prepare(std::span<const msgs::QuadSettings> quads, std::uint32_t width,
-                                std::uint32_t height) {
+                                std::uint32_t height, const SensorNoise& noise) {
   prepared_ = false;
+  if (!(noise.conversion_gain_e_per_dn > 0.0f) || !std::isfinite(noise.conversion_gain_e_per_dn))
+    throw std::invalid_argument("sensor noise: conversion_gain_e_per_dn " +
+                                std::to_string(noise.conversion_gain_e_per_dn) +
+                                " must be finite and > 0 [e/DN]");
+  if (!(noise.read_noise_electrons >= 0.0f) || !std::isfinite(noise.read_noise_electrons))
+    throw std::invalid_argument("sensor noise: read_noise_electrons " +
+                                std::to_string(noise.read_noise_electrons) +
+                                " must be finite and >= 0 [e]");
+  if (!(noise.black_level_dn >= 0.0f) || !std::isfinite(noise.black_level_dn))
+    throw std::invalid_argument("sensor noise: black_level_dn " +
+                                std::to_string(noise.black_level_dn) +
+                                " must be finite and >= 0 [DN]");
   plan_ = analyse_plan(quads, width, height);
+  noise_ = noise;
   prepared_ = true;
 }
 
-void MomentDemodulator::prepare(const msgs::RawFrame& layout) {
+void MomentDemodulator::prepare(const msgs::RawFrame& layout, const SensorNoise& noise) {
   if (layout.quad_count > layout.quads.size())
     throw std::invalid_argument("raw frame: quad_count " + std::to_string(layout.quad_count) +
                                 " > Limits.MAX_QUADS " + std::to_string(layout.quads.size()));
-  prepare(std::span(layout.quads.data(), layout.quad_count), layout.width, layout.height);
+  prepare(std::span(layout.quads.data(), layout.quad_count), layout.width, layout.height, noise);
 }
 
 DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
                                                  DemodulatedFrame& out) const noexcept {
   if (!prepared_ || raw.width != plan_.width || raw.height != plan_.height ||
       out.width != plan_.width || out.height != plan_.height || out.m != plan_.m ||
-      out.re.size() != (plan_.m + 1) * plan_.pixel_count())
+      out.re.size() != (plan_.m + 1) * plan_.pixel_count() ||
+      out.b0_variance.size() != plan_.pixel_count())
     return DemodulationResult::size_mismatch;
   if (raw.quad_count > raw.quads.size() ||
       !matches_plan(plan_, std::span(raw.quads.data(), raw.quad_count)))
@@ -47,8 +63,18 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
   const std::uint32_t saturation = raw.saturation_level;
   float* ambient = out.ambient.data();
   std::uint8_t* saturated = out.saturated.data();
+  float* variance = out.b0_variance.data();
   std::fill_n(ambient, n, 0.0f);
   std::fill_n(saturated, n, std::uint8_t{0});
+  std::fill_n(variance, n, 0.0f);
+  // Noise model (SensorNoise): var(q) = (q − black)/g + σ_read² [DN²]. The shot part is
+  // accumulated over the buckets without clipping (q − black is an unbiased estimate of the signal
+  // even where read noise makes it negative) and the sum clipped at 0; the read part is the same
+  // for every pixel (added once below).
+  const float black = noise_.black_level_dn;
+  const float inv_gain = 1.0f / noise_.conversion_gain_e_per_dn;
+  const float read_dn = noise_.read_noise_electrons * inv_gain;
+  const float read_var = read_dn * read_dn;
 
   const auto mark_saturated = [&](std::uint32_t q) {
     const std::uint16_t* in = image(q);
@@ -65,9 +91,26 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
     const FrequencyGroup& g = plan_.groups[j];
     if (g.quads.empty()) continue;
     ++ambient_terms;
+    float read_weight = 0;  // ½ Σ_k (wr_k² + wi_k²) [1]
     for (std::size_t k = 0; k < g.quads.size(); ++k) {
       const std::uint16_t* in = image(g.quads[k]);
       const float wa = g.ambient_weights[k], wr = g.real_weights[k], wi = g.imag_weights[k];
+      if (j == 0) {
+        // b_0's quads: the same pass also accumulates the shot variance of b_0 per quadrature,
+        // ½ (wr² + wi²) · (q − black) / g (one more multiply-add per pixel).
+        const float w2 = 0.5f * (wr * wr + wi * wi);
+        const float shot_weight = w2 * inv_gain;
+        read_weight += w2;
+        for (std::size_t p = 0; p < n; ++p) {
+          const float v = float(in[p]);
+          ambient[p] += wa * v;
+          re[p] += wr * v;
+          im[p] += wi * v;
+          variance[p] += shot_weight * (v - black);
+          saturated[p] |= std::uint8_t(in[p] >= saturation);
+        }
+        continue;
+      }
       // One pass per quad image: the weighted sums and the saturation mark.
       for (std::size_t p = 0; p < n; ++p) {
         const float v = float(in[p]);
@@ -77,15 +120,22 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
         saturated[p] |= std::uint8_t(in[p] >= saturation);
       }
     }
+    if (j == 0) {
+      const float read_part = read_weight * read_var;
+      for (std::size_t p = 0; p < n; ++p) variance[p] = std::max(variance[p], 0.0f) + read_part;
+    }
   }
   if (plan_.zeroth == ZerothMoment::unmodulated) {
     // b_0 ∝ (light on) − (light off): ambient and DC cancel (seed 000 Sec. 4.3 best practice).
     const std::uint16_t* on = image(plan_.light_on_quad);
     const std::uint16_t* off = image(plan_.light_off_quad);
     float* re = out.re.data();
+    // b_0 is real here: its variance is var(on) + var(off).
     for (std::size_t p = 0; p < n; ++p) {
-      re[p] = float(on[p]) - float(off[p]);
-      ambient[p] += float(off[p]);
+      const float v_on = float(on[p]), v_off = float(off[p]);
+      re[p] = v_on - v_off;
+      ambient[p] += v_off;
+      variance[p] = inv_gain * std::max(v_on + v_off - 2 * black, 0.0f) + 2 * read_var;
     }
     ++ambient_terms;
     mark_saturated(plan_.light_on_quad);

@@ -6,3 +6,4 @@ tofpipe_test(calibration_table_test calibration_table_test.cpp LIBS tofpipe::cal
 tofpipe_test(calibration_pipeline_test calibration_pipeline_test.cpp LIBS tofpipe::calibration GTest::gmock)
 tofpipe_test(sim_round_trip_test sim_round_trip_test.cpp LIBS tofpipe::calibration tofpipe::sim)
 tofpipe_test(fast_bias_test fast_bias_test.cpp LIBS tofpipe::calibration)
+tofpipe_test(no_signal_test no_signal_test.cpp LIBS tofpipe::calibration)

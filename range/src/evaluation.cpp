@@ -160,6 +160,10 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
   calibration::CalibrationConfig cal_config;
   cal_config.takes = camera.capture.takes;
   cal_config.smoothing_sigma_px = options.smoothing_sigma_px;
+  // The no-signal test's noise model: the scene camera's sensor (docs/calibration.md).
+  cal_config.conversion_gain_e_per_dn = float(camera.sensor.conversion_gain_e_per_dn);
+  cal_config.read_noise_electrons = float(camera.sensor.read_noise_electrons);
+  cal_config.black_level_dn = float(camera.sensor.black_level_dn);
   calibration::CalibrationPipeline cal;
   cal.prepare(cal_config, std::move(table), std::span(raw->quads.data(), raw->quad_count), width,
               height);

@@ -4,6 +4,9 @@
 //   3. divide by the calibration table, b_j := b_j / c_j (calibration_table.hpp, seed 000 Sec.
 //      4.2); a measured b_0 := |b_0 / c_0| (|c_0| = 1: the magnitude, which the low-frequency
 //      phase of the scene's paths does not shrink to first order);
+//      the no-signal test (measured b_0): |b_0| < k·σ(b_0) is no_signal, σ(b_0) from the pixel's
+//      own buckets through the sensor noise model (moment_demodulator.hpp SensorNoise), over N
+//      averaged takes σ/√N (docs/calibration.md "No signal");
 //   4. optional masked Gaussian smoothing (σ default 0.6 px) over valid pixels;
 //   5. b_0 estimated (Sec. 4.3, core::estimate_b0) when the plan or config says so;
 //   6. validity check and biasing (Prop. 1, Sec. 4.3: fast_bias.hpp, λ_min ≥ (1+1e-4)·ε·b_0);
@@ -11,8 +14,9 @@
 //      invalid_measurement.
 // Status precedence per pixel: outlier (every take rejected) > saturated (a bucket of a kept take
 // reached saturation_level) > invalid_measurement (non-finite, or indefinite with biasing off) >
-// no_signal (b_0 ≤ min_b0_signal) > biased (biasing changed b) > ok. Pixels that are not ok keep
-// finite calibrated moments (outlier: zeros) and are excluded from smoothing and biasing.
+// no_signal (b_0 < k·σ(b_0), or b_0 ≤ min_b0_signal) > biased (biasing changed b) > ok. Pixels that
+// are not ok keep finite calibrated moments (outlier: zeros) and are excluded from smoothing and
+// biasing.
 #pragma once
 
 #include <array>
@@ -48,7 +52,14 @@ struct CalibrationConfig {
   bool apply_bias = true;           ///< bias indefinite pixels (else: invalid_measurement)
   float relative_bias = float(core::kDefaultRelativeBias);  ///< ε / b_0 (Sec. 6: 4e-3)
   core::BiasMode bias_mode = core::BiasMode::raise_b0;
-  float min_b0_signal = 1.0f;  ///< b_0 at or below this is no_signal [DN]
+  float min_b0_signal = 1.0f;  ///< b_0 at or below this is no_signal [DN] (absolute floor)
+  /// k of the no-signal test: measured |b_0| < k·σ(b_0) is no_signal [1]; 0 = off. 5: pure noise
+  /// passes with probability e^{−k²/2} = 4e-6, a pixel at b_0 SNR 10 is flagged with 3e-7.
+  float no_signal_sigmas = 5.0f;
+  // The sensor's noise model for σ(b_0) (defaults: sim::SensorSpec's).
+  float conversion_gain_e_per_dn = 5.0f;  ///< [e/DN], > 0
+  float read_noise_electrons = 6.0f;      ///< RMS [e], ≥ 0
+  float black_level_dn = 64.0f;           ///< ADC offset of the raw buckets [DN], ≥ 0
   /// Threads for the biasing step (row bands; 1 = the caller's only). Same output for any value.
   std::uint32_t threads = 1;
 };
@@ -106,6 +117,7 @@ class CalibrationPipeline {
   std::vector<float> inverse_re_, inverse_im_;
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> valid_;
+  std::vector<std::uint8_t> weak_;          // per pixel: measured |b_0| < k·σ(b_0) (scratch)
   std::vector<float> check_;                // per pixel: 0 iff its moments are finite (scratch)
   std::vector<FastBiasBlock> bias_blocks_;  // one per band
   std::unique_ptr<BandPool> pool_;          // threads > 1

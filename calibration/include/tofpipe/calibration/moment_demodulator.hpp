@@ -1,6 +1,7 @@
 // Raw quads → uncalibrated complex moments per pixel (seed 000 Sec. 3.1, seed 002 Eqs. 3–5):
 // each frequency's quads through its least-squares weights (moment_plan.hpp), b_0 from the
-// plan's zeroth-moment mode, the ambient level and a saturation mask.
+// plan's zeroth-moment mode, the ambient level, a saturation mask and the noise variance of b_0
+// (from the pixel's own buckets through the sensor noise model, for the no-signal test).
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,15 @@
 #include "tofpipe/msgs/raw_frame.hpp"
 
 namespace tofpipe::calibration {
+
+/// The sensor's noise model (sim/scene.hpp SensorSpec has the same fields and defaults): a bucket
+/// q [DN] holds (q − black_level_dn)·conversion_gain_e_per_dn photo-electrons with Poisson shot
+/// noise, plus read noise, so var(q) = max(q − black, 0) / g + (read_noise_electrons / g)² [DN²].
+struct SensorNoise {
+  float conversion_gain_e_per_dn = 5.0f;  ///< g [e/DN], > 0
+  float read_noise_electrons = 6.0f;      ///< RMS [e], ≥ 0
+  float black_level_dn = 64.0f;           ///< ADC offset [DN], ≥ 0
+};
 
 /// Demodulated (not yet calibrated) moments of one take, planar structure of arrays:
 ///   Re b_j(pixel) = re[j·pixels + pixel], j = 0..m (same for im).
@@ -24,6 +34,10 @@ struct DemodulatedFrame {
   std::vector<float> im;                ///< (m+1)·pixels [DN]
   std::vector<float> ambient;           ///< a per pixel: ambient + DC (incl. black level) [DN]
   std::vector<std::uint8_t> saturated;  ///< 1 if any bucket used was ≥ saturation_level
+  /// Per pixel: variance of b_0 per quadrature [DN²], σ²(b_0) = ½ Σ_k (wr_k² + wi_k²)·var(q_k)
+  /// over the low-frequency quads (the noise of |b_0| at high SNR, and the Rayleigh parameter of
+  /// |b_0| of pure noise); unmodulated: var(on) + var(off) (b_0 is real); estimated: 0.
+  std::vector<float> b0_variance;
 
   /// Sizes every plane (setup time; allocates). Values are zeroed.
   void allocate(std::uint32_t width, std::uint32_t height, std::uint32_t m);
@@ -50,21 +64,24 @@ enum class DemodulationResult : std::uint8_t {
 
 class MomentDemodulator {
  public:
-  /// Analyses the plan (throws std::invalid_argument, see analyse_plan).
-  void prepare(std::span<const msgs::QuadSettings> quads, std::uint32_t width,
-               std::uint32_t height);
+  /// Analyses the plan (throws std::invalid_argument, see analyse_plan, and for a noise model
+  /// with g ≤ 0 or a negative / non-finite field, naming it).
+  void prepare(std::span<const msgs::QuadSettings> quads, std::uint32_t width, std::uint32_t height,
+               const SensorNoise& noise = {});
   /// Convenience: the plan of this frame's quads and size.
-  void prepare(const msgs::RawFrame& layout);
+  void prepare(const msgs::RawFrame& layout, const SensorNoise& noise = {});
 
   /// Demodulates one raw frame into `out` (which must be allocated for the plan's size and m).
   /// noexcept, allocation-free.
   DemodulationResult demodulate(const msgs::RawFrame& raw, DemodulatedFrame& out) const noexcept;
 
   const MomentPlan& plan() const noexcept { return plan_; }
+  const SensorNoise& noise() const noexcept { return noise_; }
   bool prepared() const noexcept { return prepared_; }
 
  private:
   MomentPlan plan_;
+  SensorNoise noise_;
   bool prepared_ = false;
 };
 
