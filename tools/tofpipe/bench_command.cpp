@@ -1,6 +1,8 @@
 // `tofpipe bench` (bench_command.hpp).
 #include "bench_command.hpp"
 
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -52,13 +54,16 @@ bool run_python(const std::string& script, const std::string& args, const char* 
     std::cerr << "tofpipe bench: warning: " << path << " missing: no " << what << "\n";
     return false;
   }
-  if (std::system("python3 -c 'import numpy, matplotlib' >/dev/null 2>&1") != 0) {
+  // No numpy/matplotlib pre-check here: the scripts find an interpreter that has them
+  // (tools/bench/interpreter.py, e.g. /usr/bin/python3 behind a pyenv python3) and exit 3 when
+  // none has.
+  const int rc = std::system(("python3 " + shell_quote(path) + " " + args).c_str());
+  if (WIFEXITED(rc) && WEXITSTATUS(rc) == 3) {
     std::cerr << "tofpipe bench: warning: python3 numpy/matplotlib missing (Debian: "
                  "python3-numpy python3-matplotlib, scripts/install-deps): no "
-              << what << "\n";
+              << what << " (the measurements in the output folder stand)\n";
     return false;
   }
-  const int rc = std::system(("python3 " + shell_quote(path) + " " + args).c_str());
   if (rc != 0) {
     std::cerr << "tofpipe bench: warning: " << script << " failed (status " << rc << "): no "
               << what << "\n";

@@ -90,6 +90,9 @@ std::array<std::string, kResultCount> result_fields(const ResultRow& r,
   text[0] = text[1] = text[2] = true;
   const bool mp = r.mp_pixels > 0 && r.multipath.pixels > 0;
   auto stat = [&](double v) { return mp ? num(v) : std::string(); };
+  // No valid pixel: the error statistics are not applicable (empty), not a perfect 0.
+  const bool any_valid = r.all.pixels > 0;
+  auto all_stat = [&](double v) { return any_valid ? num(v) : std::string(); };
   std::array<std::string, kResultCount> f = {r.scene,
                                              r.kind,
                                              r.method,
@@ -102,13 +105,13 @@ std::array<std::string, kResultCount> result_fields(const ResultRow& r,
                                              std::to_string(r.height),
                                              std::to_string(r.pixels),
                                              num(r.valid_fraction),
-                                             num(r.all.mae_m),
-                                             num(r.all.median_m),
-                                             num(r.all.rmse_m),
-                                             num(r.all.within_1cm),
-                                             num(r.all.within_2cm),
-                                             num(r.all.within_5cm),
-                                             num(r.all.outlier_10cm),
+                                             all_stat(r.all.mae_m),
+                                             all_stat(r.all.median_m),
+                                             all_stat(r.all.rmse_m),
+                                             all_stat(r.all.within_1cm),
+                                             all_stat(r.all.within_2cm),
+                                             all_stat(r.all.within_5cm),
+                                             all_stat(r.all.outlier_10cm),
                                              std::to_string(r.mp_pixels),
                                              stat(r.multipath.mae_m),
                                              stat(r.multipath.median_m),
