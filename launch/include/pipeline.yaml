@@ -4,7 +4,7 @@
 # include take the includer's value of the same name, then the defaults below (docs/pipeline.md).
 args:
   camera: {default: tof0, description: "camera name (the scene's): topics /tofpipe/<camera>/..."}
-  scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (range intrinsics)"}
+  scene: {default: sim/scenes/mirror_wall.yaml, description: "scene file (range intrinsics, calibration sensor noise model)"}
   table: {default: "", description: "calibration table EXR (tofpipe calibrate --out)"}
   uncalibrated: {default: false, description: "no per-pixel calibration (needs table:=)"}
   takes: {default: 1, description: "raw frames averaged per moment frame (outliers rejected)"}
@@ -27,6 +27,7 @@ nodes:
       smoothing_sigma_px: $(arg smoothing_sigma_px)
       b0: $(arg b0)
       min_signal: $(arg min_signal)
+      scene: $(arg scene)
     restart: on-failure
   - name: range
     type: range

@@ -14,6 +14,11 @@
 // Header: the newest take's stamp_capture_ns (latency is end to end from that raw frame, ground
 // truth matches by it), sensor_id / capture_plan_id / frame_id of the takes, and this node's own
 // sequence (+1 per published frame).
+// No signal: a pixel whose measured |b_0| is below no_signal_sigmas × its own noise σ(b_0) (from
+// its buckets through the sensor noise model conversion_gain_e_per_dn, read_noise_electrons,
+// black_level_dn; docs/calibration.md "No signal") or at most min_signal is flagged no_signal.
+// The sensor values default to sim::SensorSpec's; with `scene` set they are the scene camera's
+// (the camera named `camera`, or the scene's only one) and the three parameters must be left out.
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -34,6 +39,8 @@
 #include "tofpipe/msgs/moment_frame.hpp"
 #include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/runtime/node.hpp"
+#include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 
 namespace {
 
@@ -78,6 +85,24 @@ cal::CalibrationTable load_table(const std::string& given_path) {
   return table;
 }
 
+/// The sensor of the scene's camera named `camera` (or its only camera).
+tofpipe::sim::SensorSpec scene_sensor(const std::string& scene_param, const std::string& camera) {
+  const std::string path = tofpipe::sim::resolve_source_path(scene_param, TOFPIPE_SOURCE_DIR);
+  tofpipe::sim::Scene scene;
+  try {
+    scene = tofpipe::sim::load_scene(path);
+  } catch (const std::exception& e) {
+    throw ConfigError(std::string("calibration: parameter scene: ") + e.what());
+  }
+  const tofpipe::sim::CameraSpec* spec = nullptr;
+  for (const auto& c : scene.cameras)
+    if (c.name == camera) spec = &c;
+  if (spec == nullptr && scene.cameras.size() == 1) spec = &scene.cameras.front();
+  if (spec == nullptr)
+    throw ConfigError("calibration: parameter camera: no camera '" + camera + "' in scene " + path);
+  return spec->sensor;
+}
+
 /// c_j = 1 for every pixel and moment: moments pass uncalibrated (uncalibrated:=true).
 cal::CalibrationTable identity_table(const cal::MomentPlan& plan) {
   cal::CalibrationTable table;
@@ -111,6 +136,17 @@ int run(Node& node) {
       "bias", true, "bias indefinite pixels (false: mark them invalid_measurement)");
   const double min_signal =
       node.declare<double>("min_signal", 1.0, "DN", 0.0, 1e9, "b0 at or below this is no_signal");
+  const double no_signal_sigmas = node.declare<double>(
+      "no_signal_sigmas", 5.0, "sigma", 0.0, 100.0,
+      "measured |b0| below this many of its own noise sigmas is no_signal; 0 = off");
+  const double gain = node.declare<double>("conversion_gain_e_per_dn", 5.0, "e/DN", 1e-6, 1e6,
+                                           "sensor conversion gain (noise model of sigma(b0))");
+  const double read_noise = node.declare<double>("read_noise_electrons", 6.0, "e", 0.0, 1e6,
+                                                 "sensor read noise RMS (noise model)");
+  const double black = node.declare<double>("black_level_dn", 64.0, "DN", 0.0, 65535.0,
+                                            "ADC offset of the raw buckets (noise model)");
+  const std::string scene_param = node.declare_string(
+      "scene", "", "scene file: the sensor noise model from its camera (empty: the parameters)");
   const double outlier_threshold = node.declare<double>(
       "outlier_threshold", 3.0, "", 1.0, 100.0, "kappa of the outlier-take rule (take_averager)");
   const auto m = node.declare<std::int64_t>("m", 0, "harmonics", 0, 8,
@@ -142,6 +178,25 @@ int run(Node& node) {
   config.apply_bias = bias;
   config.relative_bias = static_cast<float>(bias_epsilon);
   config.min_b0_signal = static_cast<float>(min_signal);
+  config.no_signal_sigmas = static_cast<float>(no_signal_sigmas);
+  config.conversion_gain_e_per_dn = static_cast<float>(gain);
+  config.read_noise_electrons = static_cast<float>(read_noise);
+  config.black_level_dn = static_cast<float>(black);
+  if (!scene_param.empty()) {
+    if (gain != 5.0 || read_noise != 6.0 || black != 64.0)
+      throw ConfigError(
+          "calibration: parameter scene = '" + scene_param +
+          "' gives the sensor noise model: leave conversion_gain_e_per_dn, read_noise_electrons "
+          "and black_level_dn out (or scene empty)");
+    const tofpipe::sim::SensorSpec sensor = scene_sensor(scene_param, camera);
+    config.conversion_gain_e_per_dn = static_cast<float>(sensor.conversion_gain_e_per_dn);
+    config.read_noise_electrons = static_cast<float>(sensor.read_noise_electrons);
+    config.black_level_dn = static_cast<float>(sensor.black_level_dn);
+  }
+  node.log().info(
+      "no signal: |b0| < {} sigma(b0) or b0 <= {} DN; sensor {} e/DN, read noise {} e, black {} DN",
+      config.no_signal_sigmas, config.min_b0_signal, config.conversion_gain_e_per_dn,
+      config.read_noise_electrons, config.black_level_dn);
   config.threads = static_cast<std::uint32_t>(threads);
 
   // ---- setup: topics (under --check-params this is where the node stops) ----
