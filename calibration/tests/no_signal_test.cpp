@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -127,6 +128,9 @@ TEST(NoSignal, SigmaOfB0MatchesMonteCarlo) {
       }
       const double sigma_mc = std::sqrt(mc / double(count));
       const double sigma_model = std::sqrt(model / double(count));
+      std::printf("%s group %zu: sigma(b0) model %.4f DN, Monte Carlo %.4f DN (ratio %.4f)\n",
+                  std::string(to_string(zeroth)).c_str(), g, sigma_model, sigma_mc,
+                  sigma_model / sigma_mc);
       SCOPED_TRACE("group " + std::to_string(g));
       EXPECT_NEAR(sigma_model, sigma_mc, 0.10 * sigma_mc);
       if (zeroth == ZerothMoment::low_frequency) {
@@ -201,12 +205,17 @@ TEST(NoSignal, DarkPixelsAreFlaggedAndTenToOneIsKept) {
   for (const auto& [takes, snr] : {std::pair{1u, 10.0}, std::pair{4u, 4.0}}) {
     SCOPED_TRACE("takes " + std::to_string(takes));
     const auto flags = run(takes, snr);
+    std::printf(
+        "takes %u, SNR %.0f: no_signal dark %zu / %zu, ambient %zu / %zu, signal %zu / %zu\n",
+        takes, snr, flags[0].no_signal, flags[0].pixels, flags[1].no_signal, flags[1].pixels,
+        flags[2].no_signal, flags[2].pixels);
     EXPECT_GE(double(flags[0].no_signal), 0.99 * double(flags[0].pixels)) << "dark";
     EXPECT_GE(double(flags[1].no_signal), 0.99 * double(flags[1].pixels)) << "ambient only";
     EXPECT_LE(double(flags[2].no_signal), 0.01 * double(flags[2].pixels)) << "b_0 SNR 10:1";
   }
   // A single take at SNR 4 is below k = 5: flagged (the test can fail the other way too).
   const auto weak = run(1, 4.0);
+  std::printf("takes 1, SNR 4: no_signal signal %zu / %zu\n", weak[2].no_signal, weak[2].pixels);
   EXPECT_GE(double(weak[2].no_signal), 0.5 * double(weak[2].pixels)) << "b_0 SNR 4:1";
 }
 
