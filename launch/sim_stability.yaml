@@ -7,10 +7,10 @@
 #   build-run/bin/tofpipe calibrate --scene sim/scenes/stability.yaml \
 #       --out build-run/calibration/stability.exr
 #   tofpipe launch launch/sim_stability.yaml --duration 20 --stats 5
-#   tofpipe launch launch/sim_stability.yaml method:=naive min_signal:=14
-# With the calibration's default min_signal (1 DN, below the noise of |b0|) the sky leaves
-# calibration ok/biased and only adaptive flags it no_signal; min_signal:=14 flags it for every
-# method and keeps the 10:1 patch (docs/pipeline.md "Stability").
+#   tofpipe launch launch/sim_stability.yaml method:=naive
+# The calibration flags the sky no_signal for every method: |b0| below 5 sigma of its own noise,
+# from each pixel's buckets and the scene camera's sensor model (docs/calibration.md 4.2); the
+# 10:1 patch stays ranged (docs/pipeline.md "Stability").
 args:
   scene: {default: sim/scenes/stability.yaml, description: "scene file (sim/scenes/*.yaml)"}
   camera: {default: tof0, description: "camera name in the scene (topics /tofpipe/<camera>/...)"}
@@ -32,7 +32,7 @@ args:
   takes: {default: 1, description: "calibration: raw frames averaged per moment frame"}
   smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
   b0: {default: measured, description: "calibration: b0 measured or estimated"}
-  min_signal: {default: 1.0, description: "calibration: b0 at or below this is no_signal [DN]; 14 = above this sensor's |b0| noise floor"}
+  min_signal: {default: 1.0, description: "calibration: absolute floor, b0 at or below this is no_signal [DN] (besides the 5-sigma noise test)"}
   method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
   out_dir: {default: $(dirname)/../build-run/output/stability, description: "file writer output folder"}
   every_n: {default: 30, description: "file writer: every n-th range frame"}
