@@ -11,6 +11,11 @@ tofpipe_library(NAME calibration
   PUBLIC_LIBS tofpipe::core tofpipe::msgs
   PRIVATE_LIBS OpenEXR::OpenEXR fmt::fmt)
 
+# The calibration setup in the simulator (tofpipe calibrate / evaluate / bench); sim/ comes first.
+if(TARGET tofpipe::sim)
+  add_subdirectory(sim_setup)
+endif()
+
 if(TOFPIPE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -14,7 +14,7 @@ tofpipe_library(NAME range
 tofpipe_library(NAME range_evaluation
   SOURCES src/evaluation.cpp
   PUBLIC_LIBS tofpipe::range
-  PRIVATE_LIBS tofpipe::calibration tofpipe::sim)
+  PRIVATE_LIBS tofpipe::calibration tofpipe::calibration_sim_setup tofpipe::sim)
 target_compile_definitions(tofpipe_range_evaluation PRIVATE TOFPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(TOFPIPE_BUILD_TESTS)

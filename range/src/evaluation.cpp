@@ -13,6 +13,7 @@
 #include "tofpipe/calibration/calibration_pipeline.hpp"
 #include "tofpipe/calibration/calibration_table.hpp"
 #include "tofpipe/calibration/moment_demodulator.hpp"
+#include "tofpipe/calibration/sim_setup.hpp"
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/msgs/ground_truth.hpp"
 #include "tofpipe/msgs/moment_frame.hpp"
@@ -55,34 +56,14 @@ void apply_overrides(sim::CameraSpec& camera, const EvaluationOptions& o) {
   camera.sensor.shot_noise = o.shot_noise;
 }
 
-calibration::CalibrationTable record_table(const sim::Scene& scene, std::uint32_t camera_takes,
-                                           std::uint32_t takes) {
-  // sim/scenes/calibration.yaml: one Dirac per pixel at L_cal, seen by the scene's camera.
-  sim::Scene setup = sim::load_scene(TOFPIPE_SOURCE_DIR "/sim/scenes/calibration.yaml");
-  const sim::CameraSpec& camera = scene.cameras.at(0);
-  setup.cameras.at(0) = camera;
-  setup.cameras.at(0).capture.takes = camera_takes;
-  setup.lights.at(0).device = 0;
-  setup.render.seed = scene.render.seed;  // same seed: the same fixed pattern
-  sim::validate_scene(setup);
-  sim::Simulator simulator(setup, {});
-  simulator.prepare();
-  auto raw = std::make_unique<msgs::RawFrame>();
-  auto truth = std::make_unique<msgs::GroundTruth>();
-  simulator.frame(0, *raw, *truth);
-  calibration::MomentDemodulator demodulator;
-  demodulator.prepare(*raw);
-  std::vector<calibration::DemodulatedFrame> frames(takes);
-  for (std::uint32_t t = 0; t < takes; ++t) {
-    simulator.frame(1000 + t, *raw, *truth);
-    frames[t].allocate(camera.width, camera.height, demodulator.plan().m);
-    if (demodulator.demodulate(*raw, frames[t]) != calibration::DemodulationResult::ok)
-      throw std::runtime_error("evaluate: calibration take " + std::to_string(t) +
-                               " does not demodulate");
-  }
+calibration::CalibrationTable record_table(const sim::Scene& scene, std::uint32_t takes) {
+  // sim/scenes/calibration.yaml: one Dirac per pixel at L_cal, seen by the scene's camera (the
+  // same fixed pattern), as `tofpipe calibrate` records it (calibration/sim_setup).
+  const sim::Scene setup = calibration::make_calibration_setup(
+      scene, 0, sim::load_scene(TOFPIPE_SOURCE_DIR "/sim/scenes/calibration.yaml"));
+  calibration::SetupTakes rendered = calibration::render_setup_takes(setup, takes, 1000);
   calibration::CalibrationTable table = calibration::CalibrationTable::record(
-      demodulator.plan(), frames,
-      {.calibration_path_m = setup.synthetic_returns.at(0).path_length_m});
+      rendered.plan, rendered.takes, {.calibration_path_m = rendered.calibration_path_m});
   const calibration::TableReport report = table.validate();
   if (!report.ok) throw std::runtime_error("evaluate: calibration table: " + report.summary());
   return table;
@@ -146,8 +127,7 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
 
   say(options, "recording the calibration table (" + std::to_string(options.calibration_takes) +
                    " takes of sim/scenes/calibration.yaml with " + scene.name + "'s camera)");
-  calibration::CalibrationTable table =
-      record_table(scene, camera.capture.takes, options.calibration_takes);
+  calibration::CalibrationTable table = record_table(scene, options.calibration_takes);
 
   say(options, "rendering " + scene.name);
   sim::Simulator simulator(scene, {});

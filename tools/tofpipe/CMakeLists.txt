@@ -29,7 +29,7 @@ endif()
 if(TOFPIPE_CLI_HAS_SIM AND TARGET tofpipe::calibration AND
    EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_command.cpp)
   list(APPEND TOFPIPE_CLI_SOURCES calibrate_command.cpp)
-  list(APPEND TOFPIPE_CLI_LIBS tofpipe::calibration)
+  list(APPEND TOFPIPE_CLI_LIBS tofpipe::calibration tofpipe::calibration_sim_setup)
   set(TOFPIPE_CLI_HAS_CALIBRATE 1)
 endif()
 # `tofpipe evaluate` (evaluate_command.cpp, on tofpipe::range_evaluation: sim -> calibration -> range).
@@ -75,6 +75,7 @@ endif()
 # `tofpipe calibrate` test: the setup is seen by the target camera; the command body, no main.
 if(TOFPIPE_CLI_HAS_CALIBRATE AND TOFPIPE_BUILD_TESTS)
   tofpipe_test(calibrate_command_test calibrate_command_test.cpp
-    LIBS tofpipe::calibration tofpipe::sim tofpipe::transport tofpipe::runtime CLI11::CLI11)
+    LIBS tofpipe::calibration tofpipe::calibration_sim_setup tofpipe::sim tofpipe::transport
+         tofpipe::runtime CLI11::CLI11)
   target_sources(calibrate_command_test PRIVATE calibrate_command.cpp cli_common.cpp)
 endif()

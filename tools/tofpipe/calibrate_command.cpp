@@ -105,53 +105,6 @@ void apply_plan_options(const CalibrateOptions& options, sim::CaptureSpec& captu
   if (options.phase_steps > 0) capture.phase_steps = options.phase_steps;
 }
 
-sim::Scene make_calibration_setup(const sim::Scene& target, std::uint32_t camera,
-                                  const sim::Scene& setup) {
-  if (camera >= target.cameras.size()) {
-    throw std::invalid_argument(fmt::format("camera index {} but scene '{}' has {} camera(s)",
-                                            camera, target.name, target.cameras.size()));
-  }
-  const std::string where = setup.source_path.empty() ? setup.name : setup.source_path;
-  if (setup.synthetic_returns.size() != 1) {
-    throw std::invalid_argument(fmt::format(
-        "{}: synthetic_returns: a calibration setup shows every pixel exactly one Dirac (seed 000 "
-        "Sec. 4.2), this one has {} synthetic returns",
-        where, setup.synthetic_returns.size()));
-  }
-  const sim::SyntheticReturnSpec& dirac = setup.synthetic_returns.front();
-  if (dirac.sigma_m != 0 || dirac.decay_m != 0) {
-    throw std::invalid_argument(fmt::format(
-        "{}: synthetic_returns[0]: the calibration return must be a Dirac (sigma_m 0, decay_m 0), "
-        "is sigma_m {} decay_m {}",
-        where, dirac.sigma_m, dirac.decay_m));
-  }
-  if (setup.lights.empty()) {
-    throw std::invalid_argument(where + ": lights: the calibration setup needs its light");
-  }
-  sim::Scene s = setup;
-  s.name = setup.name + "_for_" + target.name;
-  s.description = "calibration setup '" + setup.name + "' seen by camera '" +
-                  target.cameras[camera].name + "' of scene '" + target.name + "'";
-  s.duration_s = 0;
-  s.cameras = {target.cameras[camera]};
-  s.cameras[0].pose = {};    // synthetic returns ignore geometry; the setup does not move
-  s.cameras[0].motion = {};  // (a moving target camera still has the same sensor)
-  // The setup's lights are all driven by the one camera (its device), as in the setup file.
-  for (auto& light : s.lights) {
-    if (light.device >= 0) light.device = 0;
-  }
-  // Geometry-free: the synthetic Dirac is everything a pixel sees.
-  s.objects.clear();
-  s.materials.clear();
-  s.medium.reset();
-  s.transient_cube.reset();
-  // The fixed pattern follows the device (SensorSpec::fpn_seed, else sensor_id), both copied with
-  // the camera; the render seed only changes the noise of the takes.
-  s.render.seed = target.render.seed;
-  sim::validate_scene(s);
-  return s;
-}
-
 int run_calibrate(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
   const auto usage = [&](const std::string& text) {
     err << "tofpipe calibrate: error: " << text << "\n";
@@ -182,32 +135,25 @@ int run_calibrate(const CalibrateOptions& options, std::ostream& out, std::ostre
   }
   const sim::CameraSpec& cam = setup.cameras[0];
   // ---- N takes through the simulator ----
-  std::vector<calibration::DemodulatedFrame> takes(options.takes);
-  calibration::MomentDemodulator demodulator;
+  calibration::SetupTakes rendered;
   try {
-    sim::Simulator simulator(setup, {.camera = 0, .loop = true});
-    simulator.prepare();
-    auto raw = std::make_unique<msgs::RawFrame>();
-    auto truth = std::make_unique<msgs::GroundTruth>();
     std::unique_ptr<sim::ProgressBar> bar;
     if (options.progress) {
       bar = std::make_unique<sim::ProgressBar>(
           fmt::format("calibrate {} ({} takes)", cam.name, options.takes), stderr);
     }
-    for (std::uint32_t t = 0; t < options.takes; ++t) {
-      simulator.frame(kFirstCalibrationFrame + t, *raw, *truth);
-      if (t == 0) demodulator.prepare(*raw);
-      takes[t].allocate(cam.width, cam.height, demodulator.plan().m);
-      if (demodulator.demodulate(*raw, takes[t]) != calibration::DemodulationResult::ok) {
-        return failure(fmt::format("take {}: the frame does not match the first take's plan", t));
-      }
-      if (bar) (*bar)(t + 1, options.takes);
-    }
+    rendered = calibration::render_setup_takes(setup, options.takes, kFirstCalibrationFrame,
+                                               [&](std::uint32_t done, std::uint32_t total) {
+                                                 if (bar) (*bar)(done, total);
+                                               });
     if (bar) bar->finish();
   } catch (const std::invalid_argument& e) {
     return usage(fmt::format("scene '{}' camera '{}': {}", target.name, cam.name, e.what()));
+  } catch (const std::runtime_error& e) {
+    return failure(e.what());
   }
-  const calibration::MomentPlan& plan = demodulator.plan();
+  const calibration::MomentPlan& plan = rendered.plan;
+  std::vector<calibration::DemodulatedFrame>& takes = rendered.takes;
 
   // ---- record, validate, check against the target's own plan ----
   calibration::RecordSummary recorded;

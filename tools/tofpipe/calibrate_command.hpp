@@ -26,6 +26,7 @@
 #include <iosfwd>
 #include <string>
 
+#include "tofpipe/calibration/sim_setup.hpp"
 #include "tofpipe/sim/scene.hpp"
 
 namespace CLI {
@@ -56,18 +57,10 @@ struct CalibrateOptions {
 /// Applies the plan options above to a camera's capture (as the sim node does).
 void apply_plan_options(const CalibrateOptions& options, sim::CaptureSpec& capture);
 
-/// Frame index of the first calibration take: the setup runs as a warmed-up sensor (frame 10^6,
-/// 9.3 h at 30 fps: any thermal drift has saturated) and its noise streams are not those of the
-/// live stream's first frames, which share (seed, camera, frame index).
-inline constexpr std::uint64_t kFirstCalibrationFrame = 1'000'000;
-
-/// The calibration setup seen by camera `camera` of `target`: `setup` (a scene of synthetic
-/// returns, exactly one Dirac) with its camera replaced by the target's (sensor, capture,
-/// resolution, intrinsics, limits, name, sensor id; static pose), the target's render seed, and
-/// the setup's lights driven by that camera. Throws std::invalid_argument naming the field when
-/// `setup` is not a one-Dirac synthetic-return scene or `camera` is out of range.
-sim::Scene make_calibration_setup(const sim::Scene& target, std::uint32_t camera,
-                                  const sim::Scene& setup);
+// The setup and its takes: tofpipe::calibration_sim_setup (calibration/sim_setup), shared with
+// `tofpipe evaluate` and `tofpipe bench`.
+using calibration::kFirstCalibrationFrame;
+using calibration::make_calibration_setup;
 
 /// Registers `calibrate` on the `tofpipe` app.
 void add_calibrate_command(CLI::App& root);

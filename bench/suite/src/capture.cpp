@@ -8,6 +8,7 @@
 #include "tofpipe/calibration/calibration_pipeline.hpp"
 #include "tofpipe/calibration/calibration_table.hpp"
 #include "tofpipe/calibration/moment_demodulator.hpp"
+#include "tofpipe/calibration/sim_setup.hpp"
 #include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/sim/capture_plan.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
@@ -41,39 +42,22 @@ namespace {
 
 calibration::CalibrationTable record_table(const sim::Scene& scene, double exposure_scale,
                                            std::uint32_t takes, const char* source_dir) {
-  // As `tofpipe evaluate` (range/src/evaluation.cpp) and the calibration node's recording: the
-  // synthetic Dirac of sim/scenes/calibration.yaml seen by the scene's camera, same fixed pattern.
-  sim::Scene setup = sim::load_scene(std::string(source_dir) + "/sim/scenes/calibration.yaml");
-  setup.cameras.at(0) = scene.cameras.at(0);
-  setup.lights.at(0).device = 0;
-  setup.render.seed = scene.render.seed;
+  // As `tofpipe calibrate` and `tofpipe evaluate` (calibration/sim_setup): the synthetic Dirac of
+  // sim/scenes/calibration.yaml seen by the scene's camera, same fixed pattern.
+  sim::Scene setup = calibration::make_calibration_setup(
+      scene, 0, sim::load_scene(std::string(source_dir) + "/sim/scenes/calibration.yaml"));
   // The table's own noise is a per-pixel systematic error of every frame calibrated with it, so
   // it must stay below the frames' noise: above scale 1 the table is recorded at the scaled
   // exposure too (the full well grew with it, configure()), gaining √scale in SNR like the
   // frames; below scale 1 the Dirac's weight is raised by 1/scale so that the table keeps the
   // electrons of the scene's own exposure (a table is recorded once, at a good SNR).
-  if (exposure_scale < 1)
+  if (exposure_scale < 1) {
     for (auto& r : setup.synthetic_returns) r.weight /= exposure_scale;
-  sim::validate_scene(setup);
-  sim::Simulator simulator(setup, {});
-  simulator.prepare();
-  auto raw = std::make_unique<msgs::RawFrame>();
-  auto truth = std::make_unique<msgs::GroundTruth>();
-  simulator.frame(0, *raw, *truth);
-  calibration::MomentDemodulator demodulator;
-  demodulator.prepare(*raw);
-  const auto& camera = setup.cameras.at(0);
-  std::vector<calibration::DemodulatedFrame> frames(takes);
-  for (std::uint32_t t = 0; t < takes; ++t) {
-    simulator.frame(1000 + t, *raw, *truth);
-    frames[t].allocate(camera.width, camera.height, demodulator.plan().m);
-    if (demodulator.demodulate(*raw, frames[t]) != calibration::DemodulationResult::ok)
-      throw std::runtime_error("bench: calibration take " + std::to_string(t) +
-                               " does not demodulate");
+    sim::validate_scene(setup);
   }
+  calibration::SetupTakes rendered = calibration::render_setup_takes(setup, takes, 1000);
   calibration::CalibrationTable table = calibration::CalibrationTable::record(
-      demodulator.plan(), frames,
-      {.calibration_path_m = setup.synthetic_returns.at(0).path_length_m});
+      rendered.plan, rendered.takes, {.calibration_path_m = rendered.calibration_path_m});
   const calibration::TableReport report = table.validate();
   if (!report.ok) throw std::runtime_error("bench: calibration table: " + report.summary());
   return table;
