@@ -28,6 +28,34 @@
 #endif
 
 namespace tofpipe::range {
+
+ErrorStatistics error_statistics(std::span<const float> errors) {
+  ErrorStatistics s;
+  s.pixels = errors.size();
+  if (errors.empty()) return s;
+  double sum = 0, sum2 = 0;
+  std::uint64_t c1 = 0, c2 = 0, c5 = 0, c10 = 0;
+  for (float e : errors) {
+    sum += e;
+    sum2 += double(e) * e;
+    c1 += e <= 0.01f;
+    c2 += e <= 0.02f;
+    c5 += e <= 0.05f;
+    c10 += e > 0.10f;
+  }
+  const double n = double(errors.size());
+  s.mae_m = sum / n;
+  s.rmse_m = std::sqrt(sum2 / n);
+  s.within_1cm = double(c1) / n;
+  s.within_2cm = double(c2) / n;
+  s.within_5cm = double(c5) / n;
+  s.outlier_rate = double(c10) / n;
+  std::vector<float> sorted(errors.begin(), errors.end());
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t k = sorted.size() / 2;
+  s.median_m = sorted.size() % 2 ? sorted[k] : 0.5 * (double(sorted[k - 1]) + sorted[k]);
+  return s;
+}
 namespace {
 // CPU time of the calling thread [s] (process() runs on it; with threads = 1 that is all of it).
 double thread_cpu_seconds() noexcept {
@@ -74,29 +102,8 @@ struct Accumulator {
   std::uint64_t total = 0;  // pixels of the set
   void add_pixel() { ++total; }
   ErrorStatistics finish() {
-    ErrorStatistics s;
-    s.pixels = errors.size();
+    ErrorStatistics s = error_statistics(errors);
     s.flagged = total == 0 ? 0.0 : 1.0 - double(errors.size()) / double(total);
-    if (errors.empty()) return s;
-    double sum = 0, sum2 = 0;
-    std::uint64_t c1 = 0, c2 = 0, c5 = 0, c10 = 0;
-    for (float e : errors) {
-      sum += e;
-      sum2 += double(e) * e;
-      c1 += e <= 0.01f;
-      c2 += e <= 0.02f;
-      c5 += e <= 0.05f;
-      c10 += e > 0.10f;
-    }
-    const double n = double(errors.size());
-    s.mae_m = sum / n;
-    s.rmse_m = std::sqrt(sum2 / n);
-    s.within_1cm = double(c1) / n;
-    s.within_2cm = double(c2) / n;
-    s.within_5cm = double(c5) / n;
-    s.outlier_rate = double(c10) / n;
-    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-    s.median_m = errors[errors.size() / 2];
     return s;
   }
 };

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/range/evaluation.hpp"
 
 namespace tofpipe::bench {
 namespace {
@@ -35,31 +36,15 @@ double emg_cdf(double x, double mu, double sigma, double tau) {
 }  // namespace
 
 ErrorStats error_stats(std::span<const float> errors) {
-  ErrorStats s;
-  s.pixels = errors.size();
-  if (errors.empty()) return s;
-  double sum = 0, sum2 = 0;
-  std::uint64_t c1 = 0, c2 = 0, c5 = 0, c10 = 0;
-  for (float e : errors) {
-    sum += e;
-    sum2 += double(e) * e;
-    c1 += e <= 0.01f;
-    c2 += e <= 0.02f;
-    c5 += e <= 0.05f;
-    c10 += e > 0.10f;
-  }
-  const double n = double(errors.size());
-  s.mae_m = sum / n;
-  s.rmse_m = std::sqrt(sum2 / n);
-  s.within_1cm = double(c1) / n;
-  s.within_2cm = double(c2) / n;
-  s.within_5cm = double(c5) / n;
-  s.outlier_10cm = double(c10) / n;
-  std::vector<float> sorted(errors.begin(), errors.end());
-  std::sort(sorted.begin(), sorted.end());
-  const std::size_t k = sorted.size() / 2;
-  s.median_m = sorted.size() % 2 ? sorted[k] : 0.5 * (double(sorted[k - 1]) + sorted[k]);
-  return s;
+  const range::ErrorStatistics r = range::error_statistics(errors);
+  return {.pixels = r.pixels,
+          .mae_m = r.mae_m,
+          .median_m = r.median_m,
+          .rmse_m = r.rmse_m,
+          .within_1cm = r.within_1cm,
+          .within_2cm = r.within_2cm,
+          .within_5cm = r.within_5cm,
+          .outlier_10cm = r.outlier_rate};
 }
 
 std::vector<double> error_quantiles(std::span<const float> errors, int steps) {

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,6 +53,11 @@ struct ErrorStatistics {
   double outlier_rate = 0;                                ///< share with error > 10 cm
   double flagged = 0;  ///< share of the set's pixels not reported valid
 };
+
+/// Statistics of absolute range errors [m] (`flagged` stays 0: the caller knows the set). The
+/// median is the mean of the two middle order statistics for even n; empty input: all zero.
+/// Shared by `tofpipe evaluate` and `tofpipe bench` (bench/suite/src/metrics.cpp).
+ErrorStatistics error_statistics(std::span<const float> errors);
 
 struct MethodEvaluation {
   core::Method method = core::Method::adaptive;
