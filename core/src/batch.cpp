@@ -36,10 +36,10 @@ float finite_or_zero(float v) noexcept {
   return std::isfinite(v) ? v : 0.0f;
 }
 
-bool all_finite_pixel(std::span<const Complex<float>> b) noexcept {
-  for (const auto& z : b)
-    if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) return false;
-  return true;
+bool all_finite(std::span<const Complex<float>> b) noexcept {
+  bool finite = true;
+  for (const auto& z : b) finite = finite && std::isfinite(z.real()) && std::isfinite(z.imag());
+  return finite;
 }
 
 PixelResult from_estimate(const RangeEstimate<float>& e) noexcept {
@@ -185,6 +185,8 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
   if (!fits(out.range) || !fits(out.amplitude) || !fits(out.direct) || !fits(out.indirect) ||
       !fits(out.returns) || !fits(out.confidence) || !fits(out.status))
     return false;
+  for (int k = 0; k < kMaxReturns; ++k)
+    if (!fits(out.returns_range[k]) || !fits(out.returns_weight[k])) return false;
   if (params_.method == Method::mese) {
     run_mese(moments, n, out);
     return true;
@@ -202,32 +204,24 @@ bool BatchSolver::run(const MomentSpans& moments, const BatchOutputs& out) const
 }
 
 PixelResult BatchSolver::solve_pixel(std::span<const Complex<float>> b) const noexcept {
-  PixelResult result;
-  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1)) {
-    result.status = PixelStatus::bad_parameter;
-    return result;
-  }
-  if (!all_finite_pixel(b)) {
-    result.status = PixelStatus::invalid_measurement;
-    return result;
-  }
-  result = solve_method(b);
+  // finish() of a refused pixel (bad shape or non-finite b) is a no-op: it has no return, so no
+  // confidence is taken from b, and its outputs are zeros already.
+  PixelResult result = solve_unfinished(b);
   finish(b, result);
   return result;
 }
 
 PixelResult BatchSolver::solve_unfinished(std::span<const Complex<float>> b) const noexcept {
-  // solve_pixel without finish() (confidence and the finite guard).
+  // solve_pixel without finish() (confidence and the finite guard): the one input check of the
+  // per-pixel paths (the tiled paths check finiteness per tile the same way, all_finite).
   PixelResult result;
-  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1)) {
+  if (!prepared_ || b.size() != static_cast<std::size_t>(params_.m + 1))
     result.status = PixelStatus::bad_parameter;
-    return result;
-  }
-  if (!all_finite_pixel(b)) {
+  else if (!all_finite(b))
     result.status = PixelStatus::invalid_measurement;
-    return result;
-  }
-  return solve_method(b);
+  else
+    result = solve_method(b);
+  return result;
 }
 
 PixelResult BatchSolver::solve_method(std::span<const Complex<float>> b) const noexcept {
@@ -265,6 +259,8 @@ void BatchSolver::finish(std::span<const Complex<float>> b, PixelResult& result,
   result.direct = finite_or_zero(result.direct);
   result.indirect = finite_or_zero(result.indirect);
   result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
+  for (float& v : result.further_range) v = finite_or_zero(v);
+  for (float& v : result.further_weight) v = finite_or_zero(v);
 }
 
 PixelResult BatchSolver::solve_naive(std::span<const Complex<float>> b) const noexcept {
@@ -295,6 +291,12 @@ PixelResult BatchSolver::solve_two_dirac(std::span<const Complex<float>> b) cons
     r.amplitude = fit.first.amplitude;
     r.direct = fit.first.amplitude;
     r.indirect = fit.weight[0] + fit.weight[1] - fit.first.amplitude;
+    // two_dirac_fit drops a return below the threshold, so returns == 2 means both count; its
+    // phases ascend, the first is plane 0.
+    if (fit.returns > 1) {
+      r.further_range[0] = fit.phase[1] * meters_per_radian_;
+      r.further_weight[0] = fit.weight[1];
+    }
   }
   return r;
 }
@@ -346,13 +348,25 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   const MeseRange<float> peak = mese_range_fast<float>(model, mese_range_options_);
   r.status = peak.status;
   if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) return r;
-  r.range = peak.range_m;
-  int above = 0;
-  for (int k = 0; k < peak.peak_count; ++k)
-    above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
-  r.returns = static_cast<std::uint8_t>(above);
+  mese_returns(peak, r);
   if (biased && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   return r;
+}
+
+void BatchSolver::mese_returns(const MeseRange<float>& peak, PixelResult& r) const noexcept {
+  // The peaks above the relative threshold (Sec. 5.3), ascending in phase (mese_range lists them
+  // so): the first is the reported range, the next kMaxReturns − 1 are the further returns. The
+  // MESE is a density, so they carry no weight (0, as direct).
+  r.range = peak.range_m;
+  const float threshold = params_.relative_threshold * peak.max_density;
+  int above = 0;
+  for (int k = 0; k < peak.peak_count; ++k) {
+    if (!(peak.peak_density_of[k] >= threshold)) continue;
+    if (above > 0 && above < kMaxReturns)
+      r.further_range[above - 1] = peak.peak_phase[k] * meters_per_radian_;
+    ++above;
+  }
+  r.returns = static_cast<std::uint8_t>(above);
 }
 
 namespace {
@@ -368,12 +382,6 @@ std::span<const Complex<float>> gather_pixel(const std::array<std::span<const fl
   return std::span<const Complex<float>>(b.data(), size);
 }
 
-bool all_finite(std::span<const Complex<float>> b) noexcept {
-  bool finite = true;
-  for (const auto& z : b) finite = finite && std::isfinite(z.real()) && std::isfinite(z.imag());
-  return finite;
-}
-
 void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) noexcept {
   if (!out.range.empty()) out.range[p] = r.range;
   if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
@@ -382,6 +390,15 @@ void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) 
   if (!out.returns.empty()) out.returns[p] = r.returns;
   if (!out.confidence.empty()) out.confidence[p] = r.confidence;
   if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
+  // Plane 0 is the first return (range, direct) where there is one; the further planes are 0
+  // beyond `returns` already (PixelResult's zero default, finish()'s guard).
+  const bool first = r.returns > 0;
+  if (!out.returns_range[0].empty()) out.returns_range[0][p] = first ? r.range : 0.0f;
+  if (!out.returns_weight[0].empty()) out.returns_weight[0][p] = first ? r.direct : 0.0f;
+  for (int k = 1; k < kMaxReturns; ++k) {
+    if (!out.returns_range[k].empty()) out.returns_range[k][p] = r.further_range[k - 1];
+    if (!out.returns_weight[k].empty()) out.returns_weight[k][p] = r.further_weight[k - 1];
+  }
 }
 
 }  // namespace
@@ -526,11 +543,7 @@ void BatchSolver::mese_tile_solve(const std::array<std::span<const float>, kMaxS
     const MeseRange<float>& peak = ranges[i];
     r.status = peak.status;
     if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) continue;
-    r.range = peak.range_m;
-    int above = 0;
-    for (int k = 0; k < peak.peak_count; ++k)
-      above += peak.peak_density_of[k] >= params_.relative_threshold * peak.max_density;
-    r.returns = static_cast<std::uint8_t>(above);
+    mese_returns(peak, r);
     if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   }
 }
@@ -739,7 +752,7 @@ void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
     for (std::size_t i = 0; i < count; ++i) {
       const auto pixel = gather_pixel(re, im, size, i, b);
-      if (all_finite_pixel(pixel)) finish(pixel, results[i], false);
+      if (all_finite(pixel)) finish(pixel, results[i], false);
       write_output(out, start + i, results[i]);
     }
   }
@@ -764,7 +777,7 @@ void BatchSolver::confidence_tile(const std::array<std::span<const float>, kMaxS
   for (std::size_t i = 0; i < count; ++i) {
     if (!wants_confidence(results[i])) continue;
     const auto pixel = gather_pixel(re, im, size, i, b);
-    if (!all_finite_pixel(pixel)) continue;
+    if (!all_finite(pixel)) continue;
     for (int j = 0; j < size; ++j) {
       gre[j][k] = pixel[j].real();
       gim[j][k] = pixel[j].imag();
@@ -815,11 +828,21 @@ PixelResult BatchSolver::first_return_of(const PisarenkoResult<float>& fit) cons
   r.amplitude = first.direct;
   r.direct = first.direct;
   r.indirect = first.indirect;
-  int above = 0;  // returns at or above the threshold (the ones a consumer would draw)
+  // Returns at or above the threshold (the ones a consumer would draw), ascending in phase
+  // (pisarenko lists them so): the direct one is the first (pisarenko_range's rule, the same
+  // threshold), the next kMaxReturns − 1 others are the further returns, Eq. 4 weights.
+  const int count = std::clamp(fit.count, 0, kMaxOrder);
   float strongest = 0;
-  for (int k = 0; k < fit.count; ++k) strongest = std::max(strongest, fit.weight[k]);
-  for (int k = 0; k < fit.count; ++k)
-    above += fit.weight[k] > 0.0f && fit.weight[k] >= params_.relative_threshold * strongest;
+  for (int k = 0; k < count; ++k) strongest = std::max(strongest, fit.weight[k]);
+  const float threshold = params_.relative_threshold * strongest;
+  int above = 0, further = 0;
+  for (int k = 0; k < count; ++k) {
+    if (!(fit.weight[k] > 0.0f && fit.weight[k] >= threshold)) continue;
+    ++above;
+    if (k == first.direct_index || further == kMaxReturns - 1) continue;
+    r.further_range[further] = fit.phase[k] * meters_per_radian_;
+    r.further_weight[further++] = fit.weight[k];
+  }
   r.returns = static_cast<std::uint8_t>(above);
   return r;
 }
@@ -850,6 +873,9 @@ ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b
   ModelSelectionOptions<float> options;
   // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
   options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
+  // Fits of more than K_max returns are never kept: select_model stops as soon as it proves
+  // none of ≤ K_max can be tested (model_selection.hpp, max_returns).
+  options.max_returns = max_sparse_returns_;
   return select_model<float>(b, options);
 }
 

@@ -85,6 +85,7 @@ Tile realistic_tile(int m, std::size_t count, unsigned seed) {
 struct Outputs {
   std::vector<float> range, amplitude, direct, indirect, confidence;
   std::vector<std::uint8_t> returns, status;
+  std::array<std::vector<float>, kMaxReturns> plane_range, plane_weight;  // returns_* planes
   explicit Outputs(std::size_t n)
       : range(n, -7),
         amplitude(n, -7),
@@ -92,8 +93,18 @@ struct Outputs {
         indirect(n, -7),
         confidence(n, -7),
         returns(n, 99),
-        status(n, 99) {}
-  BatchOutputs spans() { return {range, amplitude, direct, indirect, returns, confidence, status}; }
+        status(n, 99) {
+    for (auto& v : plane_range) v.assign(n, -7);
+    for (auto& v : plane_weight) v.assign(n, -7);
+  }
+  BatchOutputs spans() {
+    BatchOutputs o{range, amplitude, direct, indirect, returns, confidence, status};
+    for (int k = 0; k < kMaxReturns; ++k) {
+      o.returns_range[k] = plane_range[k];
+      o.returns_weight[k] = plane_weight[k];
+    }
+    return o;
+  }
 };
 
 BatchParams params_for(Method method, int m) {
@@ -263,6 +274,14 @@ TEST(Batch, TiledPisarenkoAgreesWithSolvePixel) {
         EXPECT_NEAR(out.direct[p], want.direct, 5e-3f * b0) << where;
         EXPECT_NEAR(out.indirect[p], want.indirect, 5e-3f * b0) << where;
         EXPECT_NEAR(out.confidence[p], want.confidence, 1e-2f) << where;
+        for (int k = 1; k < kMaxReturns; ++k) {  // further returns: the same tolerances
+          EXPECT_LE(std::abs(std::remainder(
+                        double(out.plane_range[k][p]) - want.further_range[k - 1], ambiguity)),
+                    2e-3 * meters_per_radian)
+              << where << " plane " << k;
+          EXPECT_NEAR(out.plane_weight[k][p], want.further_weight[k - 1], 5e-3f * b0)
+              << where << " plane " << k;
+        }
         EXPECT_TRUE(std::isfinite(out.range[p]) && std::isfinite(out.direct[p]) &&
                     std::isfinite(out.confidence[p]))
             << where;
@@ -416,6 +435,12 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
       EXPECT_EQ(out.returns[p], want.returns) << where;
       EXPECT_EQ(out.direct[p], want.direct) << where;
       EXPECT_EQ(out.indirect[p], want.indirect) << where;
+      for (int k = 1; k < kMaxReturns; ++k) {  // further peaks: refined as the first one
+        PixelResult further = want;
+        further.range = want.further_range[k - 1];
+        expect_mese_range(out.plane_range[k][p], further, where + " plane " + std::to_string(k));
+        EXPECT_EQ(out.plane_weight[k][p], want.further_weight[k - 1]) << where;
+      }
       // Confidence is evaluated at the reported range: smooth in it, so the same tolerance scale.
       EXPECT_NEAR(out.confidence[p], want.confidence, 1e-3f) << where;
       worst_rad = std::max(worst_rad, std::abs(double(out.range[p]) - want.range) /
@@ -743,6 +768,9 @@ TEST(Batch, GarbageInputNeverProducesNaN) {
       ASSERT_GE(out.confidence[p], 0.0f);
       ASSERT_LE(out.confidence[p], 1.0f);
       ASSERT_LE(out.status[p], static_cast<std::uint8_t>(PixelStatus::bad_parameter));
+      for (int k = 0; k < kMaxReturns; ++k)
+        ASSERT_TRUE(std::isfinite(out.plane_range[k][p]) && std::isfinite(out.plane_weight[k][p]))
+            << to_string(params.method) << " m=" << params.m << " pixel " << p << " plane " << k;
       if (p % 4 == 0) {
         EXPECT_EQ(out.status[p], static_cast<std::uint8_t>(PixelStatus::no_signal));
       }
@@ -758,6 +786,158 @@ TEST(Batch, NonFiniteInputIsInvalidMeasurement) {
   EXPECT_EQ(r.status, PixelStatus::invalid_measurement);
   EXPECT_EQ(r.range, 0.0f);
   EXPECT_EQ(solver.solve_pixel(std::span<const Cf>(b).first(3)).status, PixelStatus::bad_parameter);
+}
+
+// ---- returns_* planes: every return a method finds, ascending in range ----------------------
+
+struct Dirac {
+  double range_m, weight;  // [m], [moment units]
+};
+
+// Moments of K Diracs plus a uniform part of total mass `uniform` at 23 MHz (seed 000 Sec. 3.1,
+// Eq. 1): b_j = Σ_k w_k e^{i j φ_k}, φ_k = 4π f d_k / c; the uniform part adds its mass to b₀
+// only. Pixel p shifts every return by p · `step` [m] so that a tile is not one pixel repeated.
+Tile dirac_tile(int m, const std::vector<Dirac>& returns, double uniform, std::size_t count,
+                double step = 1e-3) {
+  Tile tile;
+  tile.m = m;
+  for (std::size_t p = 0; p < count; ++p) {
+    std::vector<Cf> b(m + 1);
+    for (int j = 0; j <= m; ++j) {
+      Complex<double> z = j == 0 ? uniform : 0.0;
+      for (const auto& r : returns)
+        z += std::polar(r.weight, j * range_to_phase(r.range_m + double(p) * step, 23e6));
+      b[j] = Cf(float(z.real()), j == 0 ? 0.0f : float(z.imag()));
+    }
+    tile.pixels.push_back(b);
+  }
+  tile.build_soa();
+  return tile;
+}
+
+// Planes 0..K−1 are the K returns (range within range_tol [m], weight within weight_tol of the
+// truth; weights 0 when `no_weights`, MESE), planes K.. are 0; plane 0 = range / direct.
+void expect_planes(const Outputs& out, std::size_t p, const std::vector<Dirac>& truth, double step,
+                   float range_tol, float weight_tol, bool no_weights, const std::string& where) {
+  const std::size_t count = truth.size();
+  ASSERT_EQ(out.returns[p], count) << where << " p=" << p;
+  EXPECT_EQ(out.plane_range[0][p], out.range[p]) << where;
+  EXPECT_EQ(out.plane_weight[0][p], out.direct[p]) << where;
+  for (std::size_t k = 0; k < std::size_t(kMaxReturns); ++k) {
+    const std::string at = where + " p=" + std::to_string(p) + " plane " + std::to_string(k);
+    if (k >= count) {
+      EXPECT_EQ(out.plane_range[k][p], 0.0f) << at;
+      EXPECT_EQ(out.plane_weight[k][p], 0.0f) << at;
+      continue;
+    }
+    EXPECT_NEAR(out.plane_range[k][p], truth[k].range_m + double(p) * step, range_tol) << at;
+    if (no_weights)
+      EXPECT_EQ(out.plane_weight[k][p], 0.0f) << at;
+    else
+      EXPECT_NEAR(out.plane_weight[k][p], truth[k].weight, weight_tol) << at;
+  }
+}
+
+TEST(Batch, TwoDiracsFillReturnPlanesZeroAndOne) {
+  // Theorem 2 (seed 000 Sec. 3.3): the K-Dirac fit of exact moments is the truth, so Pisarenko,
+  // adaptive's sparse model and the two-Dirac closed form (Godbaz et al., baselines.hpp) all
+  // report both returns — direct 1.2 m (weight 1) and the second path 3.1 m (0.6) — in planes 0
+  // and 1 (ascending range), planes 2, 3 zero. 130 pixels: one full 128-pixel tile and a partial.
+  const std::vector<Dirac> truth = {{1.2, 1.0}, {3.1, 0.6}};
+  const double step = 1e-3;
+  const Tile tile = dirac_tile(4, truth, 0.01, 130, step);
+  for (Method method : {Method::pisarenko, Method::adaptive, Method::two_dirac}) {
+    BatchParams params = params_for(method, 4);
+    params.noise_sigma = 1e-4;  // exact moments: adaptive's χ² test accepts the K = 2 fit
+    const BatchSolver solver(params);
+    Outputs out(tile.pixels.size());
+    ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+    for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+      expect_planes(out, p, truth, step, 5e-3f, 1e-2f, false, std::string(to_string(method)));
+      // solve_pixel reports the same further return.
+      const PixelResult pixel = solver.solve_pixel(tile.pixels[p]);
+      EXPECT_NEAR(pixel.further_range[0], out.plane_range[1][p], 1e-3f) << to_string(method);
+      EXPECT_NEAR(pixel.further_weight[0], out.plane_weight[1][p], 1e-3f) << to_string(method);
+    }
+  }
+}
+
+TEST(Batch, ThreeDiracsFillThreeReturnPlanes) {
+  // Three returns need m ≥ 6 for adaptive (a K-return sparse decision needs K ≤ m − 2 at the
+  // default adaptive_max_sparse_returns) — Pisarenko resolves K ≤ m (Theorem 2).
+  const std::vector<Dirac> truth = {{0.8, 1.0}, {2.5, 0.7}, {4.4, 0.5}};
+  const double step = 5e-4;
+  for (int m : {6, 8}) {
+    const Tile tile = dirac_tile(m, truth, 0.01, 140, step);
+    for (Method method : {Method::pisarenko, Method::adaptive}) {
+      BatchParams params = params_for(method, m);
+      params.noise_sigma = 1e-4;
+      const BatchSolver solver(params);
+      Outputs out(tile.pixels.size());
+      ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+      for (std::size_t p = 0; p < tile.pixels.size(); ++p)
+        expect_planes(out, p, truth, step, 5e-3f, 1e-2f, false,
+                      std::string(to_string(method)) + " m=" + std::to_string(m));
+    }
+  }
+}
+
+// Measured: 0.22 mm (plane 0), 0.36 mm (plane 1) at m = 8, uniform 0.05.
+constexpr float kMeseTwoPeakRangeTolerance = 2e-3f;  // [m]
+
+TEST(Batch, MeseFurtherPeaksFillReturnPlanes) {
+  // Two well separated returns plus a uniform floor: the MESE (Eq. 2) has one peak near each
+  // (Sec. 5.3), both above the 0.1 relative threshold; the density has no weights, so the weight
+  // planes are 0 (as direct). A MESE peak is pulled by the other return (finite m), so the
+  // tolerance is the measured error with a 5× margin rather than an exact answer.
+  const std::vector<Dirac> truth = {{1.2, 1.0}, {3.1, 0.6}};
+  const double step = 1e-3;
+  const Tile tile = dirac_tile(8, truth, 0.05, 130, step);
+  const BatchSolver solver(params_for(Method::mese, 8));
+  Outputs out(tile.pixels.size());
+  ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p)
+    expect_planes(out, p, truth, step, kMeseTwoPeakRangeTolerance, 0.0f, true, "mese");
+}
+
+TEST(Batch, ReturnPlanesAreTheReturnsInAscendingRange) {
+  // On noisy sparse + uniform tiles, every method: plane 0 = (range, direct) when there is a
+  // return, planes 1..min(returns, kMaxReturns) − 1 ascend in range with weights ≥ 0, every plane
+  // from `returns` on is 0 — so return_count and the non-zero planes agree.
+  for (int m : {3, 4, 8}) {
+    const Tile tile = realistic_tile(m, 300, 50 + m);
+    for (Method method : {Method::naive, Method::two_frequency, Method::two_dirac, Method::mese,
+                          Method::pisarenko, Method::adaptive}) {
+      if (method == Method::two_dirac && m < 4) continue;
+      BatchParams params = params_for(method, m);
+      params.noise_sigma = 0.01;
+      const BatchSolver solver(params);
+      Outputs out(tile.pixels.size());
+      ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
+      int several = 0;
+      for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+        const std::string where =
+            std::string(to_string(method)) + " m=" + std::to_string(m) + " p=" + std::to_string(p);
+        const int filled = std::min<int>(out.returns[p], kMaxReturns);
+        several += filled > 1;
+        EXPECT_EQ(out.plane_range[0][p], filled > 0 ? out.range[p] : 0.0f) << where;
+        EXPECT_EQ(out.plane_weight[0][p], filled > 0 ? out.direct[p] : 0.0f) << where;
+        for (int k = 1; k < kMaxReturns; ++k) {
+          if (k >= filled) {
+            EXPECT_EQ(out.plane_range[k][p], 0.0f) << where << " plane " << k;
+            EXPECT_EQ(out.plane_weight[k][p], 0.0f) << where << " plane " << k;
+          } else {
+            EXPECT_GT(out.plane_range[k][p], out.plane_range[k - 1][p]) << where << " plane " << k;
+            EXPECT_GE(out.plane_weight[k][p], 0.0f) << where << " plane " << k;
+          }
+        }
+      }
+      // The sparse methods see the tile's 2- and 3-return pixels.
+      if (method == Method::pisarenko || method == Method::mese || method == Method::two_dirac) {
+        EXPECT_GT(several, 30) << to_string(method) << " m=" << m;
+      }
+    }
+  }
 }
 
 TEST(Batch, MethodNamesRoundTrip) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -17,6 +16,9 @@ namespace {
 
 using core::PixelStatus;
 using msgs::Limits;
+
+// The solver's planes are the RangeFrame's returns_* planes one to one.
+static_assert(core::kMaxReturns == int(Limits::MAX_RETURNS));
 
 [[noreturn]] void fail(const std::string& field, const std::string& value, const std::string& why) {
   throw std::invalid_argument("range pipeline: " + field + " = " + value + ": " + why);
@@ -197,7 +199,6 @@ void RangePipeline::run_tiles(std::uint32_t worker) noexcept {
 bool RangePipeline::process(const msgs::MomentFrame& moments, msgs::RangeFrame& out,
                             msgs::PointCloud* cloud) noexcept {
   if (!matches(moments)) return false;
-  const std::size_t n = std::size_t(width_) * height_;
 
   out.header = moments.header;
   out.header.sequence = sequence_;
@@ -219,12 +220,6 @@ bool RangePipeline::process(const msgs::MomentFrame& moments, msgs::RangeFrame& 
     cloud->cx = float(config_.intrinsics.cx);
     cloud->cy = float(config_.intrinsics.cy);
   }
-  // returns_* planes 1.. max_returns − 1: no data (BatchSolver solves the first return).
-  for (std::uint32_t k = 1; k < config_.max_returns; ++k) {
-    std::memset(out.returns_range_m.data() + k * n, 0, n * sizeof(float));
-    std::memset(out.returns_weight.data() + k * n, 0, n * sizeof(float));
-  }
-
   in_ = &moments;
   out_ = &out;
   cloud_ = cloud;
@@ -269,7 +264,7 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
   float* range = out.range_m.data() + begin;
   float* direct = out.direct.data() + begin;
   std::uint8_t* status = out.status.data() + begin;
-  const core::BatchOutputs outputs{
+  core::BatchOutputs outputs{
       .range = {range, count},
       .amplitude = {out.amplitude.data() + begin, count},
       .direct = {direct, count},
@@ -278,6 +273,13 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
       .confidence = {out.confidence.data() + begin, count},
       .status = {status, count},
   };
+  // returns_* planes 0..max_returns − 1 straight from the solver; the planes beyond are not in
+  // use (RangeFrame.max_returns) and stay unwritten.
+  const std::uint32_t planes = config_.max_returns;
+  for (std::uint32_t k = 0; k < planes; ++k) {
+    outputs.returns_range[k] = {out.returns_range_m.data() + k * n + begin, count};
+    outputs.returns_weight[k] = {out.returns_weight.data() + k * n + begin, count};
+  }
   if (!solver_.run(spans, outputs)) {
     // Cannot happen for a prepared pipeline (spans are consistent); stay bounded anyway.
     std::fill_n(range, count, 0.0f);
@@ -287,21 +289,29 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
     std::fill_n(out.return_count.data() + begin, count, std::uint8_t(0));
     std::fill_n(out.confidence.data() + begin, count, 0.0f);
     std::fill_n(status, count, std::uint8_t(PixelStatus::numerical_failure));
+    for (std::uint32_t k = 0; k < planes; ++k) {
+      std::fill_n(out.returns_range_m.data() + k * n + begin, count, 0.0f);
+      std::fill_n(out.returns_weight.data() + k * n + begin, count, 0.0f);
+    }
   }
 
   std::array<std::uint32_t, 12> counts{};
   const float unambiguous = unambiguous_range_m_;
-  const core::BatchParams& params = solver_.params();
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::size_t p = begin + i;
-    // Range into [0, c/2f): the core reports a phase in [0, 2π) already; this guards rounding at
-    // 2π and two_frequency's extended range.
-    float r = finite_or_zero(range[i]);
+  // Range into [0, c/2f): the core reports a phase in [0, 2π) already; this guards rounding at
+  // 2π and two_frequency's extended range.
+  const auto wrap = [unambiguous](float v) noexcept {
+    float r = finite_or_zero(v);
     if (r < 0.0f || r >= unambiguous) {
       r = std::fmod(r, unambiguous);
       if (r < 0.0f) r += unambiguous;
       if (!(r >= 0.0f && r < unambiguous)) r = 0.0f;
     }
+    return r;
+  };
+  const core::BatchParams& params = solver_.params();
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t p = begin + i;
+    const float r = wrap(range[i]);
     range[i] = r;
 
     const std::uint8_t upstream = in.status[p];
@@ -314,8 +324,12 @@ void RangePipeline::process_tile(std::size_t begin, std::size_t end,
     const std::uint8_t returns = out.return_count[begin + i];
     const bool valid = is_valid_point(s) && returns > 0;
 
-    out.returns_range_m[p] = returns > 0 ? r : 0.0f;
-    out.returns_weight[p] = returns > 0 ? direct[i] : 0.0f;
+    // Planes k < min(returns, max_returns) hold the returns (plane 0 = r, direct), the others 0
+    // (the solver's rule); only the wrap is this layer's.
+    for (std::uint32_t k = 0; k < planes; ++k) {
+      float& plane_range = out.returns_range_m[k * n + p];
+      plane_range = k == 0 ? (returns > 0 ? r : 0.0f) : wrap(plane_range);
+    }
 
     // Range interval (docs/range.md): around the reported phase θ̂, the ranges where the sharp
     // upper bound of the Poisson-smoothed density still reaches its lower bound at θ̂. Searched

@@ -12,6 +12,7 @@
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/model_selection.hpp"
 #include "tofpipe/core/toeplitz.hpp"
+#include "tofpipe/msgs/limits.hpp"
 #include "tofpipe/range/range_pipeline.hpp"
 
 namespace tofpipe::range {
@@ -64,6 +65,7 @@ RangeConfig config_for(Method method, std::uint32_t threads = 1) {
   c.intrinsics = intrinsics_from_fov(kW, kH, 74.0);
   c.solver.noise_sigma = 1e-4;  // noise-free synthetic moments (b₀ ~ 1)
   c.compute_range_interval = true;
+  c.max_returns = msgs::Limits::MAX_RETURNS;  // every returns_* plane (the node's default is 1)
   return c;
 }
 
@@ -80,6 +82,11 @@ void expect_finite(const msgs::RangeFrame& out, const msgs::PointCloud& cloud, f
       ASSERT_TRUE(std::isfinite(v)) << p;
     ASSERT_GE(out.confidence[p], 0.0f);
     ASSERT_LE(out.confidence[p], 1.0f);
+    for (std::size_t k = 0; k < out.max_returns; ++k) {
+      ASSERT_TRUE(std::isfinite(out.returns_weight[k * n + p])) << p << " plane " << k;
+      ASSERT_GE(out.returns_range_m[k * n + p], 0.0f) << p << " plane " << k;
+      ASSERT_LT(out.returns_range_m[k * n + p], unambiguous) << p << " plane " << k;
+    }
   }
 }
 
@@ -118,7 +125,8 @@ TEST(RangePipeline, SingleDiracGivesItsRangeForEveryMethod) {
 TEST(RangePipeline, TwoDiracsPisarenkoAndAdaptiveRecoverTheFirst) {
   // Direct return at 1.2 m (weight 1) and a stronger-than-threshold second path at 3.1 m (0.6):
   // naive's phase is pulled towards the second (the multipath error), Pisarenko's K-Dirac fit
-  // (seed 000 Sec. 5.1) and adaptive's sparse model find the first exactly.
+  // (seed 000 Sec. 5.1) and adaptive's sparse model find the first exactly — and the second, in
+  // returns_* plane 1 (Theorem 2: exact moments of K ≤ m Diracs determine them).
   auto frame = make_frame(4);
   const std::size_t n = std::size_t(kW) * kH;
   for (std::size_t p = 0; p < n; ++p) set_pixel(*frame, p, {{1.2, 1.0}, {3.1, 0.6}}, 0.01);
@@ -129,8 +137,16 @@ TEST(RangePipeline, TwoDiracsPisarenkoAndAdaptiveRecoverTheFirst) {
     ASSERT_TRUE(pipeline.process(*frame, *out, nullptr));
     for (std::size_t p = 0; p < n; p += 37) {
       EXPECT_NEAR(out->range_m[p], 1.2, 5e-3) << core::to_string(method);
-      EXPECT_GE(out->return_count[p], 2) << core::to_string(method);
+      EXPECT_EQ(out->return_count[p], 2) << core::to_string(method);
       EXPECT_GT(out->indirect[p], 0.3f) << core::to_string(method);
+      EXPECT_EQ(out->returns_range_m[p], out->range_m[p]) << core::to_string(method);
+      EXPECT_NEAR(out->returns_weight[p], 1.0, 1e-2) << core::to_string(method);
+      EXPECT_NEAR(out->returns_range_m[n + p], 3.1, 5e-3) << core::to_string(method);
+      EXPECT_NEAR(out->returns_weight[n + p], 0.6, 1e-2) << core::to_string(method);
+      for (std::size_t k = 2; k < msgs::Limits::MAX_RETURNS; ++k) {
+        EXPECT_EQ(out->returns_range_m[k * n + p], 0.0f) << core::to_string(method);
+        EXPECT_EQ(out->returns_weight[k * n + p], 0.0f) << core::to_string(method);
+      }
     }
   }
   RangePipeline naive;
@@ -346,6 +362,52 @@ TEST(RangePipeline, AdaptiveRoutesFullOrderSparseAndDiffusePixelsToMese) {
   for (std::size_t p = 0; p < n; p += 2) EXPECT_NEAR(oa->range_m[p], 1.5, 0.05) << p;
 }
 
+TEST(RangePipeline, ReturnPlanesFollowReturnCountAndMaxReturns) {
+  // Noisy 1-, 2- and 3-return pixels: planes k < min(return_count, max_returns) hold returns in
+  // ascending range (plane 0 = range_m, direct), the others up to max_returns are 0, and the
+  // planes from max_returns on are not touched (not in use); planes 0..max_returns − 1 do not
+  // depend on max_returns.
+  const auto frame = noisy_frame(4);
+  const std::size_t n = std::size_t(kW) * kH;
+  for (Method method : {Method::pisarenko, Method::mese, Method::adaptive, Method::two_dirac}) {
+    auto all = std::make_unique<msgs::RangeFrame>();
+    auto first = std::make_unique<msgs::RangeFrame>();
+    std::fill(first->returns_range_m.begin(), first->returns_range_m.end(), -5.0f);
+    std::fill(first->returns_weight.begin(), first->returns_weight.end(), -5.0f);
+    RangeConfig config = config_for(method);
+    config.solver.noise_sigma = 3e-3 / std::sqrt(2.0);
+    RangePipeline pipeline;
+    pipeline.prepare(config, kW, kH, 4, kF);
+    ASSERT_TRUE(pipeline.process(*frame, *all, nullptr));
+    config.max_returns = 1;
+    pipeline.prepare(config, kW, kH, 4, kF);
+    ASSERT_TRUE(pipeline.process(*frame, *first, nullptr));
+    EXPECT_EQ(first->max_returns, 1u);
+    std::size_t several = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+      const std::string where = std::string(core::to_string(method)) + " p=" + std::to_string(p);
+      const std::size_t filled = std::min<std::size_t>(all->return_count[p], 4);
+      several += filled > 1;
+      EXPECT_EQ(all->returns_range_m[p], filled > 0 ? all->range_m[p] : 0.0f) << where;
+      EXPECT_EQ(all->returns_weight[p], filled > 0 ? all->direct[p] : 0.0f) << where;
+      EXPECT_EQ(first->returns_range_m[p], all->returns_range_m[p]) << where;
+      EXPECT_EQ(first->returns_weight[p], all->returns_weight[p]) << where;
+      for (std::size_t k = 1; k < msgs::Limits::MAX_RETURNS; ++k) {
+        EXPECT_EQ(first->returns_range_m[k * n + p], -5.0f) << where;
+        EXPECT_EQ(first->returns_weight[k * n + p], -5.0f) << where;
+        if (k < filled) {
+          EXPECT_GT(all->returns_range_m[k * n + p], all->returns_range_m[(k - 1) * n + p])
+              << where << " plane " << k;
+        } else {
+          EXPECT_EQ(all->returns_range_m[k * n + p], 0.0f) << where << " plane " << k;
+          EXPECT_EQ(all->returns_weight[k * n + p], 0.0f) << where << " plane " << k;
+        }
+      }
+    }
+    EXPECT_GT(several, n / 10) << core::to_string(method);  // the further planes were exercised
+  }
+}
+
 TEST(RangePipeline, MultithreadedOutputIsBitIdentical) {
   // kW·kH = 1200 px < one tile: use a 160×120 frame (8 tiles of 2560 px; 7.5 rows each).
   for (Method method : {Method::mese, Method::adaptive, Method::pisarenko}) {
@@ -380,6 +442,12 @@ TEST(RangePipeline, MultithreadedOutputIsBitIdentical) {
       EXPECT_EQ(std::memcmp(one->range_upper_m.data(), many->range_upper_m.data(), n * 4), 0);
       EXPECT_EQ(std::memcmp(one->status.data(), many->status.data(), n), 0);
       EXPECT_EQ(std::memcmp(one->indirect.data(), many->indirect.data(), n * 4), 0);
+      EXPECT_EQ(std::memcmp(one->returns_range_m.data(), many->returns_range_m.data(),
+                            msgs::Limits::MAX_RETURNS * n * 4),
+                0);
+      EXPECT_EQ(std::memcmp(one->returns_weight.data(), many->returns_weight.data(),
+                            msgs::Limits::MAX_RETURNS * n * 4),
+                0);
       EXPECT_EQ(std::memcmp(cloud_one->z.data(), cloud_many->z.data(), n * 4), 0);
     }
     EXPECT_EQ(p1.last_statistics().valid_points, p3.last_statistics().valid_points);

@@ -7,13 +7,16 @@
 // Inputs: for each harmonic j = 0..m a span of re and a span of im over the pixels (b_j of our
 // convention, conventions.hpp; b_0 is real, im[0] may be empty). Outputs: spans over the same
 // pixels; an empty output span is simply not written. Per pixel:
-//   range      [m]  first return / first MESE peak above the relative threshold (0 if none)
-//   amplitude        weight of that return in moment units (MESE: b₀ after biasing)
-//   direct           weight of the direct (first) return (Sec. 5.1); naive/two_frequency: =
-//   amplitude indirect         sum of the other returns' weights (naive/two_frequency: 0, not
-//   separable) returns          number of returns found (MESE: number of peaks above the threshold)
-//   confidence       ∈ [0, 1] from the Sec. 5.2 bounds when compute_confidence, else 0
-//   status           PixelStatus as uint8
+//   range        [m]  first return / first MESE peak above the relative threshold (0 if none)
+//   amplitude         weight of that return in moment units (MESE: b₀ after biasing)
+//   direct            weight of the direct (first) return (Sec. 5.1); naive/two_frequency:
+//                     = amplitude
+//   indirect          sum of the other returns' weights (naive/two_frequency: 0, not separable)
+//   returns           number of returns found (MESE: number of peaks above the threshold)
+//   returns_range[k]  [m] the k-th return above the threshold in ascending range, k <
+//   returns_weight[k] kMaxReturns (k = 0: range / direct); 0 for k ≥ returns (MESE: weight 0)
+//   confidence        ∈ [0, 1] from the Sec. 5.2 bounds when compute_confidence, else 0
+//   status            PixelStatus as uint8
 #pragma once
 
 #include <array>
@@ -55,6 +58,10 @@ struct MomentSpans {
   std::array<std::span<const float>, kMaxSize> im{};  ///< im[j][pixel]; im[0] may be empty
 };
 
+/// Returns per pixel that BatchOutputs / PixelResult can carry (= RangeFrame's
+/// Limits.MAX_RETURNS; range/ asserts they agree). Methods that find more keep the first ones.
+inline constexpr int kMaxReturns = 4;
+
 /// Structure-of-arrays outputs; every non-empty span must have the pixel count.
 struct BatchOutputs {
   std::span<float> range{};
@@ -64,6 +71,13 @@ struct BatchOutputs {
   std::span<std::uint8_t> returns{};
   std::span<float> confidence{};
   std::span<std::uint8_t> status{};
+  /// All returns above the relative threshold, ascending in range: plane k holds the k-th
+  /// (k = 0: = range, direct), 0 where k ≥ returns. Pisarenko / adaptive sparse: the K-Dirac fit's
+  /// returns (weights Eq. 4, moment units); two_dirac: both returns; MESE (and adaptive's diffuse
+  /// pixels): the further peaks, weight 0 (a density, no weights: as direct); naive /
+  /// two_frequency / single return: plane 0 only. Empty planes are not written (no cost).
+  std::array<std::span<float>, kMaxReturns> returns_range{};
+  std::array<std::span<float>, kMaxReturns> returns_weight{};
 };
 
 struct BatchParams {
@@ -121,6 +135,10 @@ struct PixelResult {
   std::uint8_t returns = 0;
   float confidence = 0;
   PixelStatus status = PixelStatus::no_signal;
+  /// Returns 2..kMaxReturns above the threshold, ascending in range [m] / weight [moment units]:
+  /// further_*[k − 1] is BatchOutputs plane k (plane 0 is range / direct); 0 beyond `returns`.
+  std::array<float, kMaxReturns - 1> further_range{};
+  std::array<float, kMaxReturns - 1> further_weight{};
 };
 
 class BatchSolver {
@@ -190,6 +208,7 @@ class BatchSolver {
   void finish(std::span<const Complex<float>> b, PixelResult& result,
               bool with_confidence = true) const noexcept;
   PixelResult solve_unfinished(std::span<const Complex<float>> b) const noexcept;
+  void mese_returns(const MeseRange<float>& peak, PixelResult& result) const noexcept;
   PixelResult solve_method(std::span<const Complex<float>> b) const noexcept;
   void confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
                        const std::array<std::span<const float>, kMaxSize>& im,

@@ -10,9 +10,10 @@
 // batch (128 px), so the output is bit-identical for every thread count.
 //
 // Per pixel (RangeFrame.msg): range_m = radial distance along the pixel's ray of the first return
-// [m] in [0, c/(2f)); amplitude, direct, indirect [moment units]; return_count; returns_* plane 0
-// = the first return (range, direct weight), planes ≥ 1 zero (BatchSolver reports the first return
-// only); confidence ∈ [0, 1] = lower/upper of the Karlsson–Georgiou bounds on the Poisson-smoothed
+// [m] in [0, c/(2f)); amplitude, direct, indirect [moment units]; return_count; returns_* planes
+// 0..max_returns − 1 = the returns above the relative threshold in ascending range (plane 0 = the
+// first return: range_m, direct; core BatchOutputs::returns_range), 0 beyond return_count;
+// confidence ∈ [0, 1] = lower/upper of the Karlsson–Georgiou bounds on the Poisson-smoothed
 // density at the reported phase (seed 000 Sec. 5.2, core BatchSolver::confidence_at); range_lower_m
 // / range_upper_m = the interval of ranges around the reported one where the upper bound of the
 // smoothed density still reaches the lower bound at the reported range (docs/range.md); status =
@@ -52,7 +53,7 @@ struct RangeConfig {
   core::Method method = core::Method::adaptive;
   /// Threads per frame including the caller; 0 = std::thread::hardware_concurrency().
   std::uint32_t threads = 0;
-  /// Planes of returns_* in use (1..Limits.MAX_RETURNS); only plane 0 carries data (see above).
+  /// Planes of returns_* in use (1..Limits.MAX_RETURNS); planes ≥ 1 cost only when asked for.
   std::uint32_t max_returns = 1;
   Intrinsics intrinsics{};
   /// Karlsson–Georgiou confidence (O(m³) per pixel: ≈ 1 µs/px at m = 4 on this box).
