@@ -53,8 +53,11 @@ SmoothedBoundsModel<T> smoothed_bounds_prepare(std::span<const Complex<T>> b, T 
     model.status = PixelStatus::no_signal;
     return model;
   }
-  for (int j = 0; j <= m; ++j) model.b[j] = b[j];
-  model.b[0] = Complex<T>(model.b0, 0);
+  // The bounds are homogeneous of degree 1 in b: factor b/b₀ (unit mass) and scale the bounds
+  // back, so that α, γ and ρ² (products of order b₀²) stay in range for any b₀.
+  const T inv_b0 = T(1) / model.b0;
+  for (int j = 1; j <= m; ++j) model.b[j] = b[j] * inv_b0;
+  model.b[0] = Complex<T>(1, 0);
   // T_{jk} = b_{k−j}: b_{k−j} for k ≥ j, conj(b_{j−k}) below the diagonal. Cholesky T = L L*.
   auto entry = [&](int j, int k) { return k >= j ? model.b[k - j] : std::conj(model.b[j - k]); };
   const int n = m + 1;
@@ -62,7 +65,7 @@ SmoothedBoundsModel<T> smoothed_bounds_prepare(std::span<const Complex<T>> b, T 
     T diag = entry(j, j).real();
     for (int k = 0; k < j; ++k) diag -= std::norm(model.cholesky[j * kMaxSize + k]);
     // Relative floor: a pivot at rounding level means B is singular to working precision.
-    if (!(diag > model.b0 * T(64) * std::numeric_limits<T>::epsilon())) {
+    if (!(diag > T(64) * std::numeric_limits<T>::epsilon())) {
       model.status = PixelStatus::invalid_measurement;
       return model;
     }
@@ -93,7 +96,7 @@ SmoothedBounds<T> smoothed_bounds(const SmoothedBoundsModel<T>& model, T theta_r
   power[0] = Complex<T>(1, 0);
   for (int j = 1; j <= m; ++j) power[j] = power[j - 1] * c;
   for (int j = 0; j <= m; ++j) {
-    Complex<T> s = power[j] * (model.b0 * T(0.5));
+    Complex<T> s = power[j] * T(0.5);  // unit mass (prepare)
     for (int n = 0; n < j; ++n) s += power[n] * std::conj(model.b[j - n]);
     a[j] = s;
     v[j] = power[j] * T(0.5);
@@ -115,7 +118,8 @@ SmoothedBounds<T> smoothed_bounds(const SmoothedBoundsModel<T>& model, T theta_r
   const Complex<T> centre = offset / gamma;
   const T radius_sq = (std::norm(offset) - alpha * gamma) / (gamma * gamma);
   const T radius = std::sqrt(std::max(radius_sq, T(0)));  // rounding can make ρ² slightly < 0
-  SmoothedBounds<T> out{(centre.real() - radius) / T(kTwoPi), (centre.real() + radius) / T(kTwoPi)};
+  const T scale = model.b0 / T(kTwoPi);
+  SmoothedBounds<T> out{(centre.real() - radius) * scale, (centre.real() + radius) * scale};
   // The trivial bounds hold for every h; clamping keeps rounding (or NaN from a degenerate γ) out.
   if (!std::isfinite(out.lower) || !std::isfinite(out.upper)) return trivial;
   out.lower = std::clamp(out.lower, trivial.lower, trivial.upper);

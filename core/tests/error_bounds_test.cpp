@@ -362,5 +362,123 @@ TEST(SmoothedBounds, ConfidenceBatchMatchesTheScalarPath) {
   EXPECT_FALSE(smoothed_confidence_batch(2, none, none, ph, r, shift, c, f));
 }
 
+/// BatchSolver::confidence_at (batch.cpp) on one pixel: bias unless B − shift·b₀·I is positive
+/// definite, then lower/upper of the bounds at θ, clamped to [0, 1].
+float reference_confidence(std::vector<Complex<float>> b, float theta, float r, float shift,
+                           float relative_bias, BiasMode mode) {
+  const std::span<Complex<float>> work(b);
+  if (!(work[0].real() > 0.0f)) return 0.0f;
+  if (!levinson_shifted<float>(work, shift * work[0].real()).positive_definite)
+    bias<float>(work, relative_bias, mode);
+  const auto model = smoothed_bounds_prepare<float>(std::span<const Complex<float>>(work), r);
+  if (model.status != PixelStatus::ok) return 0.0f;
+  const auto bounds = smoothed_bounds<float>(model, theta);
+  if (!(bounds.upper > 0.0f) || !(bounds.lower >= 0.0f)) return 0.0f;
+  return std::clamp(bounds.lower / bounds.upper, 0.0f, 1.0f);
+}
+
+TEST(SmoothedBounds, BiasingConfidenceBatchMatchesConfidenceAt) {
+  // The biasing overload = BatchSolver::confidence_at for every pixel (no scalar fallback left).
+  // Pixels: random 1–3 Diracs + uniform + noise (half biased, half raw: indefinite, or biased
+  // just short of the acceptance), and structured ones: exact Diracs (B singular), the uniform
+  // density, a dark pixel, extreme scales (1e-25, 1e25), phases outside [0, 2π) and beyond the
+  // vector sin/cos range; m = 1..8, both bias modes. Tolerance: 1e-3 where no biasing is needed
+  // (rounding of the bounds, as above; worst seen 3.5e-4); 5e-3 where the pixel is biased —
+  // bias_batch runs bias<float>'s eigen iteration in SIMD with other rounding, and bias<float>
+  // stops within its eigen tolerance of ε·b₀ (λ_min lands at 0.990–1.000·ε for range_bench's
+  // frame), so the two biased moments differ at that level (worst seen 1.3e-3, mean 3e-5).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  const float r = 0.9f, epsilon = 4e-3f, shift = epsilon * (1 - 1e-3f);
+  for (const BiasMode mode : {BiasMode::raise_b0, BiasMode::scale_harmonics}) {
+    int compared = 0, biased_count = 0;
+    float worst_plain = 0, worst_biased = 0;
+    double sum_biased = 0;
+    for (int m = 1; m <= kMaxOrder; ++m) {
+      const int n = 331;  // several bias chunks of 128 and a partial SIMD pass
+      std::vector<std::vector<Complex<float>>> pixels;
+      std::vector<float> phase;
+      for (int p = 0; p < n; ++p) {
+        std::vector<Complex<float>> b(m + 1);
+        const int kind = p % 11;
+        if (kind == 10) {  // structured
+          const int which = (p / 11) % 6;
+          const double phi = kTau * u(rng);
+          for (int j = 0; j <= m; ++j) b[j] = Complex<float>(std::polar(1.0, j * phi));
+          if (which == 1) b = std::vector<Complex<float>>(m + 1);  // then uniform below
+          if (which <= 1) b[0] += 0.5f;
+          if (which == 2) b[0] = 0.0f;  // dark
+          const float scale = which == 3 ? 1e-25f : which == 4 ? 1e25f : 1.0f;
+          for (auto& z : b) z *= scale;
+        } else {
+          for (int k = 0; k < 1 + p % 3; ++k) {
+            const double w = 0.2 + u(rng), phi = kTau * u(rng);
+            for (int j = 0; j <= m; ++j) b[j] += Complex<float>(std::polar(w, j * phi));
+          }
+          b[0] += float(0.1 * u(rng));
+          for (int j = 1; j <= m; ++j) b[j] += Complex<float>(float(noise(rng)), float(noise(rng)));
+          // Biased, or biased slightly short of the acceptance test, or raw.
+          if (kind % 3 == 0) bias<float>(std::span<Complex<float>>(b), epsilon, BiasMode::raise_b0);
+          if (kind % 3 == 1)
+            bias<float>(std::span<Complex<float>>(b), epsilon * 0.99f, BiasMode::raise_b0);
+        }
+        pixels.push_back(b);
+        float theta = float(kTau * u(rng));
+        if (p % 13 == 0) theta -= 20.0f;
+        if (p % 97 == 0) theta = 1e4f;  // beyond lane_sincos's range: libm pass
+        phase.push_back(theta);
+      }
+      std::array<std::vector<float>, kMaxSize> re, im;
+      std::array<std::span<const float>, kMaxSize> rs{}, is{};
+      for (int j = 0; j <= m; ++j) {
+        for (const auto& b : pixels) {
+          re[j].push_back(b[j].real());
+          im[j].push_back(b[j].imag());
+        }
+        rs[j] = re[j];
+        is[j] = im[j];
+      }
+      std::vector<float> confidence(n, -1);
+      std::vector<std::uint8_t> biased(n, 9);
+      ASSERT_TRUE(smoothed_confidence_batch(m, rs, is, phase, r, shift,
+                                            ConfidenceBiasing{epsilon, mode}, confidence, biased));
+      for (int p = 0; p < n; ++p) {
+        const auto& b = pixels[p];
+        const bool needs_bias =
+            b[0].real() > 0 &&
+            !levinson_shifted<float>(std::span<const Complex<float>>(b), shift * b[0].real())
+                 .positive_definite;
+        EXPECT_EQ(biased[p], needs_bias ? 1 : 0) << "m " << m << " pixel " << p;
+        const float want = reference_confidence(b, phase[p], r, shift, epsilon, mode);
+        const float diff = std::abs(confidence[p] - want);
+        EXPECT_GE(confidence[p], 0.0f);
+        EXPECT_LE(confidence[p], 1.0f);
+        EXPECT_NEAR(confidence[p], want, needs_bias ? 5e-3f : 1e-3f)
+            << "m " << m << " pixel " << p << (needs_bias ? " (biased)" : "");
+        if (needs_bias) {
+          worst_biased = std::max(worst_biased, diff);
+          sum_biased += diff;
+          ++biased_count;
+        } else {
+          worst_plain = std::max(worst_plain, diff);
+        }
+        ++compared;
+      }
+    }
+    std::printf(
+        "biasing confidence batch vs confidence_at (%s): %d pixels, worst |diff| %.2e; "
+        "%d biased here: worst %.2e, mean %.2e\n",
+        mode == BiasMode::raise_b0 ? "raise_b0" : "scale_harmonics", compared, worst_plain,
+        biased_count, worst_biased, sum_biased / std::max(biased_count, 1));
+    EXPECT_GT(biased_count, 500);
+  }
+  std::array<std::span<const float>, kMaxSize> none{};
+  std::vector<float> c(3), ph(3);
+  std::vector<std::uint8_t> f(3);
+  EXPECT_FALSE(smoothed_confidence_batch(2, none, none, ph, r, shift, ConfidenceBiasing{}, c, f));
+  EXPECT_FALSE(smoothed_confidence_batch(0, none, none, ph, r, shift, ConfidenceBiasing{}, c, f));
+}
+
 }  // namespace
 }  // namespace tofpipe::core

@@ -25,18 +25,22 @@
 
 #include "tofpipe/core/conventions.hpp"
 #include "tofpipe/core/status.hpp"
+#include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 
-/// Per-pixel data for the bounds: the moments and the Cholesky factor of T = (b_{k−j}).
+/// Per-pixel data for the bounds: the moments of unit mass b/b₀ and the Cholesky factor of
+/// T = (b_{k−j}/b₀). The bounds are homogeneous of degree 1 in b, so smoothed_bounds works at
+/// unit mass and multiplies by b₀: float's range then holds for any b₀ (α, γ, ρ² are of order
+/// b₀², which overflowed float for b₀ ≳ 1e19 and underflowed for b₀ ≲ 1e-19).
 template <class T>
 struct SmoothedBoundsModel {
   int m = 0;
   PixelStatus status = PixelStatus::bad_parameter;
-  T r = 0;  ///< Poisson kernel parameter in (0, 1)
-  T b0 = 0;
-  std::array<Complex<T>, kMaxSize> b{};
-  std::array<Complex<T>, kMaxSize * kMaxSize> cholesky{};  ///< L (row-major), T = L L*
+  T r = 0;                                                 ///< Poisson kernel parameter in (0, 1)
+  T b0 = 0;                                                ///< total mass [units of b]
+  std::array<Complex<T>, kMaxSize> b{};                    ///< b_j / b₀ (b[0] = 1)
+  std::array<Complex<T>, kMaxSize * kMaxSize> cholesky{};  ///< L (row-major), T/b₀ = L L*
 };
 
 template <class T>
@@ -62,19 +66,36 @@ SmoothedBounds<T> smoothed_bounds(const SmoothedBoundsModel<T>& model, T theta_r
 
 /// The confidence of BatchSolver (lower / upper at θ, clamped to [0, 1]; 0 where the bounds do
 /// not exist or upper ≤ 0 or lower < 0) for many pixels: pixel p has b_j = (re[j][p], im[j][p])
-/// (im[0] ignored), θ = phase[p] [rad]. 16 pixels per SIMD pass through the same operations as
-/// smoothed_bounds_prepare + smoothed_bounds (Cholesky of B, two forward solves; FMA contraction
-/// may round differently: error_bounds_test compares within 1e-3, worst seen 1.3e-4). The bounds
-/// need B biased
-/// (λ_min ≥ ε·b₀): in the same pass B − relative_shift·b₀·I is Cholesky-factored, and where that
-/// fails (or b₀ ≤ 0, not finite) not_proven[p] = 1 and confidence[p] = 0 — the caller biases those
-/// pixels and takes the scalar path. Returns false, writing nothing, on inconsistent spans or m
-/// outside 1..kMaxOrder. noexcept, allocation-free.
+/// (im[0] ignored), θ = phase[p] [rad]. 16 pixels per SIMD pass through the operations of
+/// smoothed_bounds_prepare + smoothed_bounds, with T = L D L* in place of T = L L* (the same
+/// pivots, no square roots) and cos/sin by a vector polynomial: results differ from the scalar
+/// path by rounding only (error_bounds_test compares within 1e-3 and prints the worst seen). The
+/// bounds need B biased (λ_min ≥ ε·b₀): in the same pass B − relative_shift·b₀·I is factored, and
+/// where that fails (or b₀ ≤ 0, not finite) not_proven[p] = 1 and confidence[p] = 0 — the caller
+/// biases those pixels and takes the scalar path. Returns false, writing nothing, on inconsistent
+/// spans or m outside 1..kMaxOrder. noexcept, allocation-free.
 bool smoothed_confidence_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
                                const std::array<std::span<const float>, kMaxSize>& im,
                                std::span<const float> phase, float r, float relative_shift,
                                std::span<float> confidence,
                                std::span<std::uint8_t> not_proven) noexcept;
+
+/// How BatchSolver biases (BatchParams::relative_bias, bias_mode).
+struct ConfidenceBiasing {
+  float relative_bias = float(kDefaultRelativeBias);
+  BiasMode mode = BiasMode::raise_b0;
+};
+
+/// As above, but the pixels that fail the Prop. 1 test and have b₀ > 0 (finite) are biased here
+/// — bias_batch (toeplitz.hpp), 16 per SIMD pass, equal to bias<float> up to rounding — and their
+/// confidence is taken on the biased moments: BatchSolver::confidence_at for every pixel, with no
+/// scalar fallback left to the caller. biased[p] = 1 for the pixels biased here (information
+/// only; confidence[p] is final for every p). Same return / span rules; noexcept, allocation-free.
+bool smoothed_confidence_batch(int m, const std::array<std::span<const float>, kMaxSize>& re,
+                               const std::array<std::span<const float>, kMaxSize>& im,
+                               std::span<const float> phase, float r, float relative_shift,
+                               const ConfidenceBiasing& biasing, std::span<float> confidence,
+                               std::span<std::uint8_t> biased) noexcept;
 
 /// Bounds on θ_n = 2π n / N (the transient-frame grid, MeseFrameEvaluator's phases): per-pixel
 /// confidence bands. lower.size() = upper.size() = N ≥ 1; returns false otherwise.
