@@ -23,13 +23,14 @@ bool all_finite(std::span<const Complex<T>> v) noexcept {
   return true;
 }
 
-/// Model whose density is the constant `density` [1/rad] (m = 0: D = q₀², scale = q₀/2π).
+/// Model whose density is the constant `density` [units of b / rad] (m = 0: D̃ = p₀² = 1).
 template <class T>
 MeseModel<T> constant_model(T density, PixelStatus status) noexcept {
   MeseModel<T> model;
   model.m = 0;
   model.status = status;
   model.q[0] = Complex<T>(1);
+  model.p[0] = Complex<T>(1);
   model.cos_coeff[0] = 1;
   model.scale = density;  // h = scale / D = density
   model.total_mass = density * T(kTwoPi);
@@ -42,21 +43,25 @@ MeseModel<T> constant_model(T density, PixelStatus status) noexcept {
 /// products written out: std::complex's operator* checks for NaN/inf and calls __mulsc3, which
 /// made the generic path cost ≈ 0.2 µs per pixel at m = 4 (docs/core-methods.md). Only q and the
 /// trig coefficients of D are produced (no reflection/error/norm tables), so nothing else is
-/// written. The inputs are finite (checked by the caller), so the hand-written products agree
-/// with std::complex to rounding.
+/// written. The inputs are finite and b₀ > 0 (checked by the caller), so the hand-written
+/// products agree with std::complex to rounding. The recursion runs on b / b₀ (mese.hpp: scale
+/// invariance), so E starts at 1 and nothing depends on the magnitude of b.
 template <int M>
 MeseModel<float> prepare_float_lean(std::span<const Complex<float>> b) noexcept {
   constexpr int m = M;  // compile-time order: every loop below unrolls
+  const float b0 = b[0].real();
   std::array<float, kMaxSize> br{};
   std::array<float, kMaxSize> bi{};
-  for (int j = 0; j <= m; ++j) {
-    br[j] = b[j].real();
-    bi[j] = b[j].imag();
+  br[0] = 1;
+  for (int j = 1; j <= m; ++j) {
+    // A quotient, not a product with 1/b₀: 1/b₀ overflows for a subnormal b₀.
+    br[j] = b[j].real() / b0;
+    bi[j] = b[j].imag() / b0;
   }
   std::array<float, kMaxSize> ar{};
   std::array<float, kMaxSize> ai{};
   ar[0] = 1;
-  float error = br[0];
+  float error = 1;
   for (int k = 1; k <= m; ++k) {
     // Δ_k = Σ_{l=0}^{k−1} b_{k−l} a_l (a_0 = 1).
     float dr = br[k];
@@ -82,32 +87,39 @@ MeseModel<float> prepare_float_lean(std::span<const Complex<float>> b) noexcept 
     }
     error *= 1.0f - (kr * kr + ki * ki);
     if (!(error > 0.0f) || !std::isfinite(error))
-      return constant_model<float>(br[0] / float(kTwoPi), PixelStatus::invalid_measurement);
+      return constant_model<float>(b0 / float(kTwoPi), PixelStatus::invalid_measurement);
   }
   const float inv_error = 1.0f / error;
   MeseModel<float> model;
   model.m = m;
   model.status = PixelStatus::ok;
-  std::array<float, kMaxSize> qr{};
-  std::array<float, kMaxSize> qi{};
+  std::array<float, kMaxSize> pr{};
+  std::array<float, kMaxSize> pi{};
   for (int k = 0; k <= m; ++k) {
-    qr[k] = ar[k] * inv_error;
-    qi[k] = k == 0 ? 0.0f : ai[k] * inv_error;  // q₀ = 1/E_m is real
+    pr[k] = ar[k] * inv_error;
+    pi[k] = k == 0 ? 0.0f : ai[k] * inv_error;  // p₀ = 1/Ẽ_m is real
   }
   bool finite = true;
-  for (int k = 0; k <= m; ++k) finite &= std::isfinite(qr[k]) & std::isfinite(qi[k]);
-  if (!finite || !(qr[0] > 0.0f))
-    return constant_model<float>(br[0] / float(kTwoPi), PixelStatus::invalid_measurement);
-  for (int k = 0; k <= m; ++k) model.q[k] = Complex<float>(qr[k], qi[k]);
-  model.scale = qr[0] / float(kTwoPi);
-  model.total_mass = br[0];
-  // r_l = Σ_k q_{k+l} conj(q_k); D = r₀ + 2 Re Σ r_l e^{−ilφ}.
+  for (int k = 0; k <= m; ++k) {
+    // q = p / b₀ must be representable too (it is not when b₀ is far below 1/p).
+    finite &= std::isfinite(pr[k]) & std::isfinite(pi[k]) & std::isfinite(pr[k] / b0) &
+              std::isfinite(pi[k] / b0);
+  }
+  if (!finite || !(pr[0] > 0.0f))
+    return constant_model<float>(b0 / float(kTwoPi), PixelStatus::invalid_measurement);
+  for (int k = 0; k <= m; ++k) {
+    model.p[k] = Complex<float>(pr[k], pi[k]);
+    model.q[k] = Complex<float>(pr[k] / b0, pi[k] / b0);
+  }
+  model.scale = b0 * (pr[0] / float(kTwoPi));
+  model.total_mass = b0;
+  // r_l = Σ_k p_{k+l} conj(p_k); D̃ = r₀ + 2 Re Σ r_l e^{−ilφ}.
   for (int l = 0; l <= m; ++l) {
     float rr = 0;
     float ri = 0;
     for (int k = 0; k + l <= m; ++k) {
-      rr += qr[k + l] * qr[k] + qi[k + l] * qi[k];
-      ri += qi[k + l] * qr[k] - qr[k + l] * qi[k];
+      rr += pr[k + l] * pr[k] + pi[k + l] * pi[k];
+      ri += pi[k + l] * pr[k] - pr[k + l] * pi[k];
     }
     model.cos_coeff[l] = l == 0 ? rr : 2.0f * rr;
     model.sin_coeff[l] = l == 0 ? 0.0f : 2.0f * ri;
@@ -143,23 +155,32 @@ MeseModel<T> mese_prepare(std::span<const Complex<T>> b) noexcept {
         return prepare_float_lean<8>(b);  // m ≤ kMaxOrder checked above
     }
   }
-  const Levinson<T> lev = levinson<T>(b);
-  if (!lev.positive_definite || !all_finite(std::span<const Complex<T>>(lev.q.data(), m + 1)) ||
-      !(lev.q[0].real() > 0)) {
+  // The normalised moments b / b₀ (mese.hpp: scale invariance).
+  std::array<Complex<T>, kMaxSize> normalised{};
+  normalised[0] = Complex<T>(1);
+  for (int j = 1; j <= m; ++j) normalised[j] = Complex<T>(b[j].real() / b0, b[j].imag() / b0);
+  const Levinson<T> lev = levinson<T>(std::span<const Complex<T>>(normalised.data(), m + 1));
+  bool finite = lev.positive_definite && lev.q[0].real() > 0;
+  for (int k = 0; finite && k <= m; ++k)
+    finite = std::isfinite(lev.q[k].real()) && std::isfinite(lev.q[k].imag()) &&
+             std::isfinite(lev.q[k].real() / b0) && std::isfinite(lev.q[k].imag() / b0);
+  if (!finite) {
     // Bounded fallback: the uniform density with the measured total mass.
     return constant_model<T>(b0 / T(kTwoPi), PixelStatus::invalid_measurement);
   }
   MeseModel<T> model;
   model.m = m;
   model.status = PixelStatus::ok;
-  for (int k = 0; k <= m; ++k) model.q[k] = lev.q[k];
-  model.q[0] = Complex<T>(lev.q[0].real(), 0);  // q₀ = 1/E_m is real
-  model.scale = model.q[0].real() / T(kTwoPi);
+  for (int k = 0; k <= m; ++k) model.p[k] = lev.q[k];
+  model.p[0] = Complex<T>(lev.q[0].real(), 0);  // p₀ = 1/Ẽ_m is real
+  for (int k = 0; k <= m; ++k)
+    model.q[k] = Complex<T>(model.p[k].real() / b0, model.p[k].imag() / b0);
+  model.scale = b0 * (model.p[0].real() / T(kTwoPi));
   model.total_mass = b0;
-  // Autocorrelation r_l = Σ_k q_{k+l} conj(q_k); D = r₀ + 2 Re Σ r_l e^{−ilφ}.
+  // Autocorrelation r_l = Σ_k p_{k+l} conj(p_k); D̃ = r₀ + 2 Re Σ r_l e^{−ilφ}.
   for (int l = 0; l <= m; ++l) {
     Complex<T> r(0);
-    for (int k = 0; k + l <= m; ++k) r += model.q[k + l] * std::conj(model.q[k]);
+    for (int k = 0; k + l <= m; ++k) r += model.p[k + l] * std::conj(model.p[k]);
     model.cos_coeff[l] = l == 0 ? r.real() : T(2) * r.real();
     model.sin_coeff[l] = l == 0 ? T(0) : T(2) * r.imag();
   }
@@ -182,20 +203,21 @@ MeseModel<T> mese_prepare_biased(std::span<const Complex<T>> b, T relative_epsil
 
 template <class T>
 T mese_denominator(const MeseModel<T>& model, T phase_rad) noexcept {
-  // P(w) = Σ q_k w^k at w = e^{−iφ}, by Horner from the top coefficient.
+  // P(w) = Σ p_k w^k at w = e^{−iφ}, by Horner from the top coefficient.
   const Complex<T> w(std::cos(phase_rad), -std::sin(phase_rad));
-  Complex<T> p = model.q[model.m];
-  for (int k = model.m - 1; k >= 0; --k) p = p * w + model.q[k];
+  Complex<T> p = model.p[model.m];
+  for (int k = model.m - 1; k >= 0; --k) p = p * w + model.p[k];
   return std::norm(p);
 }
 
 template <class T>
 T mese_density(const MeseModel<T>& model, T phase_rad) noexcept {
   const T d = mese_denominator(model, phase_rad);
-  // D > 0 for positive-definite B; the floor keeps a rounding-level D from producing inf.
+  // D̃ > 0 for positive-definite B; the floor keeps a rounding-level D̃ from producing inf, and
+  // the clamp a density beyond the range of T (b₀ near the top of the range, a very sharp peak).
   const T floor =
       model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
-  return model.scale / std::max(d, floor);
+  return std::min(model.scale / std::max(d, floor), std::numeric_limits<T>::max());
 }
 
 // ---- Dense frame evaluation --------------------------------------------------------------------
@@ -521,10 +543,18 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
     std::memcpy(&bi[j], i.data(), sizeof(V));
   }
   const V zero = br[0] * 0.0f;
+  const V raw_b0 = br[0];
   // Finite inputs (x − x is 0 only for finite x) and b₀ > 0, as mese_prepare checks.
   PrepareMask finite = (br[0] - br[0]) == 0.0f;
   for (int j = 1; j <= M; ++j) finite &= ((br[j] - br[j]) == 0.0f) & ((bi[j] - bi[j]) == 0.0f);
   const PrepareMask signal = finite & (br[0] > 0.0f);
+  // Normalise by b₀ as prepare_float_lean does (quotients; lanes without signal divide by 1).
+  const V b0 = signal ? br[0] : zero + 1.0f;
+  for (int j = 1; j <= M; ++j) {
+    br[j] = br[j] / b0;
+    bi[j] = bi[j] / b0;
+  }
+  br[0] = zero + 1.0f;
   // Levinson–Durbin on the lanes with b₀ replaced by e0 (B − (b₀ − e0)·I); returns the lanes
   // where every prediction error stayed positive and finite.
   auto levinson = [&](V e0, std::array<V, M + 1>& ar, std::array<V, M + 1>& ai, V& error) noexcept {
@@ -566,16 +596,20 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
   if (shifted_positive != nullptr) {
     std::array<V, M + 1> sr, si;
     V shifted_error;
+    // B̃ − ε·I: the shift relative to b̃₀ = 1.
     const PrepareMask shifted = levinson(br[0] - relative_shift * br[0], sr, si, shifted_error);
     for (int l = 0; l < lanes; ++l) shifted_positive[l] = shifted[l] != 0 ? 1 : 0;
   }
   const V inv_error = 1.0f / error;
-  std::array<V, M + 1> qr, qi;
+  std::array<V, M + 1> qr, qi, ur, ui;  // p (= q of b / b₀) and q = p / b₀
   PrepareMask q_ok = positive;
   for (int k = 0; k <= M; ++k) {
     qr[k] = ar[k] * inv_error;
     qi[k] = k == 0 ? zero : ai[k] * inv_error;
+    ur[k] = qr[k] / b0;
+    ui[k] = qi[k] / b0;
     q_ok &= ((qr[k] - qr[k]) == 0.0f) & ((qi[k] - qi[k]) == 0.0f);
+    q_ok &= ((ur[k] - ur[k]) == 0.0f) & ((ui[k] - ui[k]) == 0.0f);
   }
   q_ok &= qr[0] > 0.0f;
   std::array<V, M + 1> cosc, sinc;
@@ -589,7 +623,7 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
     sinc[l] = l == 0 ? zero : 2.0f * ri;
   }
   for (int l = 0; l < lanes; ++l) {
-    const float b0 = br[0][l];
+    const float b0 = raw_b0[l];
     if (!signal[l]) {
       out[l] = constant_model<float>(0, PixelStatus::no_signal);
       continue;
@@ -603,11 +637,12 @@ void prepare_lanes(const std::array<std::span<const float>, kMaxSize>& re,
     model.m = M;
     model.status = PixelStatus::ok;
     for (int k = 0; k <= M; ++k) {
-      model.q[k] = Complex<float>(qr[k][l], qi[k][l]);
+      model.p[k] = Complex<float>(qr[k][l], qi[k][l]);
+      model.q[k] = Complex<float>(ur[k][l], ui[k][l]);
       model.cos_coeff[k] = cosc[k][l];
       model.sin_coeff[k] = sinc[k][l];
     }
-    model.scale = qr[0][l] / float(kTwoPi);
+    model.scale = b0 * (qr[0][l] / float(kTwoPi));
     model.total_mass = b0;
   }
 }

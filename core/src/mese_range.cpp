@@ -39,22 +39,23 @@ void derivatives_at_unit(const MeseModel<T>& model, T ur, T ui, T& d, T& d1, T& 
   }
 }
 
-/// h at the phase with unit vector (ur, ui): scale / |Σ q_k e^{−ikφ}|² (Horner, accurate near the
-/// near-zeros of D that make sharp peaks).
+/// h at the phase with unit vector (ur, ui): scale / |Σ p_k e^{−ikφ}|² (Horner, accurate near the
+/// near-zeros of D̃ that make sharp peaks). Everything but `scale` is normalised (mese.hpp), so
+/// only the final quotient carries the magnitude of b; it is clamped to the range of T.
 template <class T>
 T density_at_unit(const MeseModel<T>& model, T ur, T ui) noexcept {
   const T wr = ur;
   const T wi = -ui;
-  T pr = model.q[model.m].real();
-  T pi = model.q[model.m].imag();
+  T pr = model.p[model.m].real();
+  T pi = model.p[model.m].imag();
   for (int k = model.m - 1; k >= 0; --k) {
-    const T nr = pr * wr - pi * wi + model.q[k].real();
-    pi = pr * wi + pi * wr + model.q[k].imag();
+    const T nr = pr * wr - pi * wi + model.p[k].real();
+    pi = pr * wi + pi * wr + model.p[k].imag();
     pr = nr;
   }
   const T floor =
       model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
-  return model.scale / std::max(pr * pr + pi * pi, floor);
+  return std::min(model.scale / std::max(pr * pr + pi * pi, floor), std::numeric_limits<T>::max());
 }
 
 /// (cos, sin) of centre + δ from (cos, sin) of the grid centre, |δ| ≤ 0.4: Taylor to δ⁷ (error
@@ -84,7 +85,7 @@ int mese_critical_polynomial(const MeseModel<double>& model,
   for (auto& c : coeffs) c = 0;
   for (int j = 0; j <= m; ++j)
     for (int k = 0; k <= m; ++k)
-      coeffs[m + j - k] += std::conj(model.q[j]) * model.q[k] * static_cast<double>(j - k);
+      coeffs[m + j - k] += std::conj(model.p[j]) * model.p[k] * static_cast<double>(j - k);
   return 2 * m;
 }
 
@@ -188,7 +189,7 @@ struct MinimumLanes {
   alignas(64) std::array<T, kLanes> density;
   alignas(64) std::array<T, kLanes> scale;  ///< the lane's pixel's q₀/2π
   alignas(64) std::array<T, kLanes> floor;  ///< its D floor (as density_at_unit)
-  alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_re;  ///< its q_k, k = 0..M
+  alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_re;  ///< its p_k, k = 0..M
   alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_im;
 
   /// Adds a minimum of `model` at grid unit vector (r, i) + offset start in [−spacing, spacing].
@@ -223,8 +224,8 @@ struct MinimumLanes {
     floor[lane] =
         model.cos_coeff[0] * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon();
     for (int k = 0; k <= M; ++k) {
-      q_re[k][lane] = model.q[k].real();
-      q_im[k][lane] = model.q[k].imag();
+      q_re[k][lane] = model.p[k].real();
+      q_im[k][lane] = model.p[k].imag();
     }
     return lane;
   }
@@ -257,8 +258,8 @@ void refine_lanes(MinimumLanes<T, W>& lanes, const MeseModel<T>& model) noexcept
   const V zero = delta * T(0);
   for (int k = 0; k <= M; ++k) {
     if constexpr (kShared) {
-      qr[k] = zero + model.q[k].real();
-      qi[k] = zero + model.q[k].imag();
+      qr[k] = zero + model.p[k].real();
+      qi[k] = zero + model.p[k].imag();
     } else {
       qr[k] = load(lanes.q_re[k]);
       qi[k] = load(lanes.q_im[k]);
@@ -266,7 +267,8 @@ void refine_lanes(MinimumLanes<T, W>& lanes, const MeseModel<T>& model) noexcept
   }
   V last_step = zero + std::numeric_limits<T>::infinity();
   // D, D', D'' and h from one complex Horner pass per iteration: with w = e^{−iφ},
-  // P = Σ q_k w^k, P1 = Σ k q_k w^k, P2 = Σ k² q_k w^k (dP/dφ = −i P1, d²P/dφ² = −P2),
+  // P = Σ p_k w^k, P1 = Σ k p_k w^k, P2 = Σ k² p_k w^k (D is the normalised D̃ of mese.hpp) (dP/dφ =
+  // −i P1, d²P/dφ² = −P2),
   //   D = |P|²,  D' = 2 Im(conj(P) P1),  D'' = 2 (|P1|² − Re(conj(P) P2)).
   // The product form keeps D and D' accurate near the near-zeros of D (sharp peaks), and h at the
   // minimum comes from the same pass: D_min ≈ D − D'²/(2D'') = D − step·D'/2 after the Newton
@@ -329,7 +331,11 @@ void refine_lanes(MinimumLanes<T, W>& lanes, const MeseModel<T>& model) noexcept
     scale = load(lanes.scale);
   }
   const V denominator = minimum > floor ? minimum : floor;
-  const V density = denominator > T(0) ? scale / denominator : zero;  // idle lanes: 0
+  V density = denominator > T(0) ? scale / denominator : zero;  // idle lanes: 0
+  // Only `scale` carries the magnitude of b (mese.hpp): clamp to the range of T, as
+  // density_at_unit.
+  density =
+      density < std::numeric_limits<T>::max() ? density : zero + std::numeric_limits<T>::max();
   std::memcpy(lanes.delta.data(), &delta, sizeof(V));
   std::memcpy(lanes.lo.data(), &lo, sizeof(V));
   std::memcpy(lanes.hi.data(), &hi, sizeof(V));

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "mese_test_support.hpp"
@@ -290,6 +292,81 @@ TEST(MeseRangeTest, FastPathsStayFiniteOnExtremeScales) {
       EXPECT_TRUE(std::isfinite(r.max_density)) << i;
       for (int k = 0; k < r.peak_count; ++k)
         EXPECT_TRUE(std::isfinite(r.peak_phase[k]) && std::isfinite(r.peak_density_of[k])) << i;
+    }
+  }
+}
+
+// The float fast paths evaluate the MESE of b / b₀ (mese.hpp), so scaling the moments by s changes
+// no phase and multiplies every density by s, from s = 1e-30 to 1e30 (in original units q and
+// densities span 1e∓60 there, outside float). Well-conditioned pixels (biased to λ_min ≥ 4e-3 b₀):
+// b × s rounds to float differently from b, which moves a peak by ≲ 1e-5 rad and a peak density by
+// the float conditioning of h, ≈ 16 ε_f b₀/λ_min = 2.4e-4 at λ_min = 4e-3 b₀ (docs/core-methods.md;
+// measured worst 4e-4 at m = 8); per-pixel (mese_prepare + mese_range_fast) and batch
+// (mese_prepare_batch + mese_range_fast_batch) alike.
+TEST(MeseRangeTest, FastPathsAreScaleInvariant) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  constexpr int kPixels = 64;
+  for (int m : {2, 3, 4, 8}) {
+    std::vector<std::vector<Cd>> pixels;
+    for (int p = 0; p < kPixels; ++p) {
+      auto b = testing::random_sparse(rng, 1 + p % m, 0.05 * (p % 3)).moments(m);
+      for (int j = 1; j <= m; ++j) b[j] += Cd(noise(rng), noise(rng));
+      bias<double>(b, 4e-3);
+      pixels.push_back(b);
+    }
+    auto run = [&](double scale, std::vector<MeseRange<float>>& single,
+                   std::vector<MeseRange<float>>& batch) {
+      std::array<std::vector<float>, kMaxSize> re, im;
+      std::array<std::span<const float>, kMaxSize> rs{}, is{};
+      single.clear();
+      for (int j = 0; j <= m; ++j) {
+        re[j].resize(kPixels);
+        im[j].resize(kPixels);
+      }
+      for (int p = 0; p < kPixels; ++p) {
+        std::vector<Complex<float>> bf(m + 1);
+        for (int j = 0; j <= m; ++j) {
+          bf[j] = Complex<float>(pixels[p][j] * scale);
+          re[j][p] = bf[j].real();
+          im[j][p] = bf[j].imag();
+        }
+        single.push_back(mese_range_fast(mese_prepare<float>(bf)));
+      }
+      for (int j = 0; j <= m; ++j) {
+        rs[j] = re[j];
+        is[j] = im[j];
+      }
+      std::vector<MeseModel<float>> models(kPixels);
+      ASSERT_TRUE(mese_prepare_batch(m, rs, is, models));
+      batch.resize(kPixels);
+      ASSERT_TRUE(mese_range_fast_batch(models, {}, batch));
+    };
+    std::vector<MeseRange<float>> unit_single, unit_batch;
+    run(1.0, unit_single, unit_batch);
+    for (double scale : {1e-30, 1e-20, 1e-10, 1e10, 1e20, 1e30}) {
+      std::vector<MeseRange<float>> single, batch;
+      run(scale, single, batch);
+      double worst_phase = 0, worst_density = 0;
+      for (int p = 0; p < kPixels; ++p) {
+        for (int path = 0; path < 2; ++path) {
+          const MeseRange<float>& want = path == 0 ? unit_single[p] : unit_batch[p];
+          const MeseRange<float>& got = path == 0 ? single[p] : batch[p];
+          const auto where = ::testing::Message()
+                             << "m=" << m << " scale=" << scale << " p=" << p << " path=" << path;
+          ASSERT_EQ(got.status, want.status) << where;
+          ASSERT_EQ(got.status, PixelStatus::ok) << where;
+          ASSERT_EQ(got.peak_count, want.peak_count) << where;
+          worst_phase = std::max(worst_phase, circular_distance(got.phase_rad, want.phase_rad));
+          for (int k = 0; k < got.peak_count; ++k)
+            worst_density = std::max(
+                worst_density,
+                std::abs(double(got.peak_density_of[k]) / scale / double(want.peak_density_of[k]) -
+                         1.0));
+        }
+      }
+      EXPECT_LT(worst_phase, 1e-5) << "m=" << m << " scale=" << scale;
+      EXPECT_LT(worst_density, 1e-3) << "m=" << m << " scale=" << scale;
     }
   }
 }

@@ -445,10 +445,12 @@ TEST(MeseTest, PrepareBatchEqualsPerPixelFloat) {
       EXPECT_FLOAT_EQ(models[p].scale, single.scale);
       if (single.status != PixelStatus::ok) continue;
       ++ok;
-      double size = 0;
+      double size = 0, p_size = 0;
       for (int k = 0; k <= m; ++k) size = std::max(size, double(std::abs(single.q[k])));
+      for (int k = 0; k <= m; ++k) p_size = std::max(p_size, double(std::abs(single.p[k])));
       for (int k = 0; k <= m; ++k) {
         worst = std::max(worst, double(std::abs(models[p].q[k] - single.q[k])) / size);
+        worst = std::max(worst, double(std::abs(models[p].p[k] - single.p[k])) / p_size);
         worst = std::max(worst, std::abs(double(models[p].cos_coeff[k] - single.cos_coeff[k])) /
                                     single.cos_coeff[0]);
         worst = std::max(worst, std::abs(double(models[p].sin_coeff[k] - single.sin_coeff[k])) /

@@ -2,12 +2,23 @@
 //
 //   h(φ) = (1/2π) · q₀ / |e₀ᵀ B⁻¹ s(φ)|²,   q = B⁻¹ e₀,  s_j(φ) = e^{+ijφ}
 //
-// B is Hermitian, so e₀ᵀB⁻¹s(φ) = Σ_k conj(q_k) e^{+ikφ} and the denominator is
+// B is Hermitian, so e₀ᵀB⁻¹s(φ) = Σ_k conj(q_k) e^{+ikφ} and the denominator is |Σ_k q_k
+// e^{−ikφ}|².
 //
-//   D(φ) = |Σ_k q_k e^{−ikφ}|² = r₀ + 2·Re Σ_{l=1}^{m} r_l e^{−ilφ},   r_l = Σ_k q_{k+l} conj(q_k)
+// Scale invariance. The model is evaluated on the normalised moments b̃ = b / b₀ (B̃ = B / b₀,
+// b̃₀ = 1): p = B̃⁻¹ e₀ = b₀ q is dimensionless with p₀ = 1/Ẽ_m ≥ 1, and
+//
+//   D̃(φ) = |Σ_k p_k e^{−ikφ}|² = b₀² |Σ_k q_k e^{−ikφ}|²,    h(φ) = scale / D̃(φ),  scale = b₀
+//   p₀/(2π)
+//        = r₀ + 2·Re Σ_{l=1}^{m} r_l e^{−ilφ},   r_l = Σ_k p_{k+l} conj(p_k)
 //        = cos_coeff[0] + Σ_{l=1}^{m} (cos_coeff[l] cos lφ + sin_coeff[l] sin lφ)
 //
-// (cos_coeff[l] = 2 Re r_l, sin_coeff[l] = 2 Im r_l). mese_test checks that the moments of h
+// (cos_coeff[l] = 2 Re r_l, sin_coeff[l] = 2 Im r_l). Why: in original units |q|² scales as 1/b₀²,
+// which leaves the float range for moments × 1e±20 (underflow to 0 or overflow to inf, then an
+// inf density whose appearance depended on the optimiser's FMA contraction). With b̃ every
+// intermediate of the Levinson recursion and of D̃ is O(1) … O(b₀/λ_min) whatever b₀ is, the
+// densities come out as b₀ × a normalised density, in the units of b (MeseRangeTest
+// FastPathsStayFiniteOnExtremeScales, b × 1e±30). mese_test checks that the moments of h
 // reproduce b (Theorem 1), which pins the sign of the exponent.
 #pragma once
 
@@ -27,11 +38,15 @@ template <class T>
 struct MeseModel {
   int m = 0;  ///< order of the trig polynomial D (≤ kMaxOrder)
   PixelStatus status = PixelStatus::bad_parameter;
-  T scale = 0;                           ///< q₀ / (2π)  [density units · D units]
-  T total_mass = 0;                      ///< b₀ (what H(2π) must reproduce)
-  std::array<Complex<T>, kMaxSize> q{};  ///< q = B⁻¹ e₀ (Levinson), q[0] = 1 / E_m > 0
-  std::array<T, kMaxSize> cos_coeff{};   ///< D = cos_coeff[0] + Σ cos_coeff[l] cos lφ + ...
-  std::array<T, kMaxSize> sin_coeff{};   ///< ... + Σ sin_coeff[l] sin lφ   (sin_coeff[0] = 0)
+  T scale = 0;  ///< b₀ p₀ / (2π) = b₀² q₀ / (2π): h = scale / D̃  [units of b / rad]
+  T total_mass = 0;  ///< b₀ (what H(2π) must reproduce)
+  /// q = B⁻¹ e₀ [1 / units of b], q[0] = 1 / E_m > 0 (= p / b₀; for callers that need B⁻¹e₀)
+  std::array<Complex<T>, kMaxSize> q{};
+  /// p = B̃⁻¹ e₀ = b₀ q of the normalised moments b / b₀ (dimensionless, p[0] ≥ 1): what the
+  /// density evaluations use, so they do not depend on the scale of b.
+  std::array<Complex<T>, kMaxSize> p{};
+  std::array<T, kMaxSize> cos_coeff{};  ///< D̃ = cos_coeff[0] + Σ cos_coeff[l] cos lφ + ...
+  std::array<T, kMaxSize> sin_coeff{};  ///< ... + Σ sin_coeff[l] sin lφ   (sin_coeff[0] = 0)
 };
 
 /// Prepare the MESE of moments b[0..m] (1 ≤ m ≤ kMaxOrder). Status:
@@ -71,12 +86,14 @@ template <class T>
 MeseModel<T> mese_prepare_biased(std::span<const Complex<T>> b,
                                  T relative_epsilon = T(4e-3)) noexcept;
 
-/// Reference evaluation of D(φ) = |Σ_k q_k e^{−ikφ}|² (complex Horner: accurate near the
-/// near-zeros of D that make sharp peaks, unlike the cos/sin series).
+/// Reference evaluation of the normalised denominator D̃(φ) = |Σ_k p_k e^{−ikφ}|² = b₀² D(φ)
+/// (complex Horner: accurate near the near-zeros of D̃ that make sharp peaks, unlike the cos/sin
+/// series). h = model.scale / D̃.
 template <class T>
 T mese_denominator(const MeseModel<T>& model, T phase_rad) noexcept;
 
-/// h(φ) of Eq. 2 [1/rad], straightforward scalar evaluation (reference path).
+/// h(φ) of Eq. 2 [units of b / rad], straightforward scalar evaluation (reference path); finite
+/// (at most the largest finite T) for every model mese_prepare returns.
 template <class T>
 T mese_density(const MeseModel<T>& model, T phase_rad) noexcept;
 

@@ -1,7 +1,9 @@
 // Range from the MESE (seed 000, Sec. 5.3): the first local maximum of h above a threshold.
 //
-// Local maxima of h are the local minima of D(φ) = |Σ q_k e^{−ikφ}|². Critical points solve
-//   Σ_j Σ_k conj(q_j) q_k (j − k) z^{m+j−k} = 0,   z = e^{iφ}   (= z^m D'(φ) / i)
+// Local maxima of h are the local minima of the normalised denominator D̃(φ) = |Σ p_k e^{−ikφ}|²
+// (p = b₀ q, mese.hpp; D̃ = b₀² D has the same extrema and is O(1) whatever the scale of b).
+// Critical points solve
+//   Σ_j Σ_k conj(p_j) p_k (j − k) z^{m+j−k} = 0,   z = e^{iφ}   (= z^m D̃'(φ) / i)
 // a degree-2m polynomial whose roots on the unit circle are the critical points.
 //
 // "First" is the smallest phase in [0, 2π) (smallest time of flight) whose peak density is at
@@ -53,7 +55,7 @@ struct MeseRange {
 int mese_critical_polynomial(const MeseModel<double>& model,
                              std::span<Complex<double>, 2 * kMaxOrder + 1> coeffs) noexcept;
 
-/// D(φ), D'(φ), D''(φ) from the cos/sin coefficients.
+/// D̃(φ), D̃'(φ), D̃''(φ) from the cos/sin coefficients (normalised, mese.hpp).
 template <class T>
 void mese_denominator_derivatives(const MeseModel<T>& model, T phase_rad, T& d, T& d1,
                                   T& d2) noexcept;
