@@ -873,9 +873,6 @@ ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b
   ModelSelectionOptions<float> options;
   // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
   options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
-  // Fits of more than K_max returns are never kept: select_model stops as soon as it proves
-  // none of ≤ K_max can be tested (model_selection.hpp, max_returns).
-  options.max_returns = max_sparse_returns_;
   return select_model<float>(b, options);
 }
 
