@@ -31,8 +31,8 @@ namespace tofpipe::core {
 
 /// Per-pixel data for the bounds: the moments of unit mass b/b₀ and the Cholesky factor of
 /// T = (b_{k−j}/b₀). The bounds are homogeneous of degree 1 in b, so smoothed_bounds works at
-/// unit mass and multiplies by b₀: float's range then holds for any b₀ (α, γ, ρ² are of order
-/// b₀², which overflowed float for b₀ ≳ 1e19 and underflowed for b₀ ≲ 1e-19).
+/// unit mass and multiplies by b₀: float's range then holds for any b₀ (ρ², γ² are of order
+/// b₀^{±2}: at b₀ = 1e25 the bounds were the trivial ones, at 1e-25 the confidence was 1).
 template <class T>
 struct SmoothedBoundsModel {
   int m = 0;
