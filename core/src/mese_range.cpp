@@ -192,7 +192,7 @@ struct MinimumLanes {
   alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_re;  ///< its p_k, k = 0..M
   alignas(64) std::array<std::array<T, kLanes>, kMaxSize> q_im;
 
-  /// Adds a minimum of `model` at grid unit vector (r, i) + offset start in [−spacing, spacing].
+  /// Adds a minimum of `model` at grid unit vector (r, i) + offset start in the bracket [lo, hi].
   /// Zeros in every lane; with kShared (one pixel, coefficients broadcast) only the per-lane
   /// search state is touched.
   template <bool kShared>
@@ -212,13 +212,13 @@ struct MinimumLanes {
 
   /// kShared: all lanes belong to one pixel (refine_lanes broadcasts its coefficients).
   template <int M, bool kShared>
-  int add(const MeseModel<T>& model, T r, T i, T start, T spacing) noexcept {
+  int add(const MeseModel<T>& model, T r, T i, T start, T bracket_lo, T bracket_hi) noexcept {
     const int lane = count++;
     base_r[lane] = r;
     base_i[lane] = i;
     delta[lane] = start;
-    lo[lane] = -spacing;
-    hi[lane] = spacing;
+    lo[lane] = bracket_lo;
+    hi[lane] = bracket_hi;
     if constexpr (kShared) return lane;
     scale[lane] = model.scale;
     floor[lane] =
@@ -452,57 +452,44 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
   const auto& grid = fast_grid<T>();
   const T* cos_t = grid.cos_table[m - 1].data();
   const T* sin_t = grid.sin_table[m - 1].data();
-  // Samples with one cyclic guard cell on each side (index g + 1 holds φ_g), so the neighbour
-  // tests need no modulo.
-  std::array<T, FastGrid<T>::kMaxGrid + 2> d;
+  // D' sampled with one cyclic guard cell on each side (index g + 1 holds φ_g), so the neighbour
+  // tests need no modulo. Only D' is needed: a minimum of D lies in every cell where D' changes
+  // sign from − to + (one cell brackets it, the samples of D would need two), and the shoulders
+  // below look at D' too.
   std::array<T, FastGrid<T>::kMaxGrid + 2> d1;  // D'(φ_g)
-  T* dg = d.data() + 1;
   T* d1g = d1.data() + 1;
-  // φ_{G−g} mirrors φ_g: cos lφ_{G−g} = cos lφ_g and sin lφ_{G−g} = −sin lφ_g, so four partial
-  // sums over g = 0..G/2 give D = c₀ + C ± S and D' = P ∓ Q on the whole grid (half the FMAs);
-  // the harmonics unroll (M is a constant) and the g loop vectorizes.
+  // φ_{G−g} mirrors φ_g: cos lφ_{G−g} = cos lφ_g and sin lφ_{G−g} = −sin lφ_g, so two partial
+  // sums over g = 0..G/2 give D' = P ∓ Q on the whole grid; the harmonics unroll (M is a
+  // constant) and the g loop vectorizes.
   constexpr int half = g_count / 2;
-  std::array<T, half + 1> mirrored_d;
   std::array<T, half + 1> mirrored_d1;
-  std::array<T, M + 1> cc, sc, lcc, lsc;
+  std::array<T, M + 1> lcc, lsc;
   for (int l = 0; l <= M; ++l) {
-    cc[l] = model.cos_coeff[l];
-    sc[l] = model.sin_coeff[l];
-    lcc[l] = T(l) * cc[l];
-    lsc[l] = T(l) * sc[l];
+    lcc[l] = T(l) * model.cos_coeff[l];
+    lsc[l] = T(l) * model.sin_coeff[l];
   }
   for (int g = 0; g <= half; ++g) {
-    T c = 0, s = 0, p = 0, q = 0;
+    T p = 0, q = 0;
     for (int l = 1; l <= M; ++l) {
-      const T cr = cos_t[(l - 1) * g_count + g];
-      const T sr = sin_t[(l - 1) * g_count + g];
-      c += cc[l] * cr;
-      s += sc[l] * sr;
-      p += lsc[l] * cr;
-      q += lcc[l] * sr;
+      p += lsc[l] * cos_t[(l - 1) * g_count + g];
+      q += lcc[l] * sin_t[(l - 1) * g_count + g];
     }
-    dg[g] = cc[0] + c + s;
     d1g[g] = p - q;
-    mirrored_d[g] = cc[0] + c - s;
     mirrored_d1[g] = p + q;
   }
-  for (int g = 1; g < half; ++g) {
-    dg[g_count - g] = mirrored_d[g];
-    d1g[g_count - g] = mirrored_d1[g];
-  }
-  dg[-1] = dg[g_count - 1];
-  dg[g_count] = dg[0];
+  for (int g = 1; g < half; ++g) d1g[g_count - g] = mirrored_d1[g];
   d1g[-1] = d1g[g_count - 1];
   d1g[g_count] = d1g[0];
   // Candidate cells as one byte each (a loop the compiler vectorizes), packed to bit masks by
-  // 8-byte loads; candidates are few, so the refinement below only visits set bits.
+  // 8-byte loads; candidates are few, so the refinement below only visits set bits. Bit g: D'
+  // changes sign − → + in [φ_g, φ_{g+1}], or g is a shoulder.
   constexpr int kWords = (FastGrid<T>::kMaxGrid + 63) / 64;
   alignas(64) std::array<std::uint8_t, kWords * 64> flag{};
   for (int g = 0; g < g_count; ++g) {
-    const bool minimum = (dg[g] < dg[g - 1]) & (dg[g] <= dg[g + 1]);
+    const bool crossing = (d1g[g] < 0) & (d1g[g + 1] >= 0);
     const bool rising = (d1g[g] < 0) & (d1g[g] >= d1g[g - 1]) & (d1g[g] >= d1g[g + 1]);
     const bool falling = (d1g[g] > 0) & (d1g[g] <= d1g[g - 1]) & (d1g[g] <= d1g[g + 1]);
-    flag[g] = static_cast<std::uint8_t>(minimum | rising | falling);
+    flag[g] = static_cast<std::uint8_t>(crossing | rising | falling);
   }
   std::array<std::uint64_t, kWords> candidates{};
   for (int g8 = 0; g8 < g_count; g8 += 8) {
@@ -524,26 +511,23 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
       bits &= bits - 1;
       const int gl = g - 1;
       const int gr = g + 1;
-      const auto& dd = dg;
       const auto& dd1 = d1g;
       const T centre = static_cast<T>(g) * spacing;
       const T base_r = cos_t[g];  // row l = 1: cos φ_g, sin φ_g
       const T base_i = sin_t[g];
       T delta;
-      if (dd[g] < dd[gl] && dd[g] <= dd[gr]) {
-        // A sampled minimum: parabola through the three samples, then bracketed Newton on D'.
-        const T curvature = dd[gl] - 2 * dd[g] + dd[gr];
-        T start = 0;
-        if (curvature > 0) start = spacing * T(0.5) * (dd[gl] - dd[gr]) / curvature;
+      if (dd1[g] < 0 && dd1[gr] >= 0) {
+        // D' − → + in the cell: start at the secant zero of D', then bracketed Newton on D'.
+        const T start = spacing * (dd1[g] / (dd1[g] - dd1[gr]));
         if (lanes.count == W) {
-          delta = bracketed_minimum(model, base_r, base_i, start, -spacing, spacing, 16,
-                                    densities[count]);
+          delta =
+              bracketed_minimum(model, base_r, base_i, start, T(0), spacing, 16, densities[count]);
           lane_of[count] = -1;
           phases[count++] = wrap_phase(centre + delta);
           continue;
         }
         lane_of[count] =
-            lanes.template add<M, W == kPixelLanes>(model, base_r, base_i, start, spacing);
+            lanes.template add<M, W == kPixelLanes>(model, base_r, base_i, start, T(0), spacing);
         phases[count++] = centre;  // + the lane's offset in finish_peaks
         continue;
       } else {

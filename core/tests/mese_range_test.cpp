@@ -297,11 +297,10 @@ TEST(MeseRangeTest, FastPathsStayFiniteOnExtremeScales) {
 }
 
 // The float fast paths evaluate the MESE of b / b₀ (mese.hpp), so scaling the moments by s changes
-// no phase and multiplies every density by s, from s = 1e-30 to 1e30 (in original units q and
-// densities span 1e∓60 there, outside float). Well-conditioned pixels (biased to λ_min ≥ 4e-3 b₀):
-// b × s rounds to float differently from b, which moves a peak by ≲ 1e-5 rad and a peak density by
-// the float conditioning of h, ≈ 16 ε_f b₀/λ_min = 2.4e-4 at λ_min = 4e-3 b₀ (docs/core-methods.md;
-// measured worst 4e-4 at m = 8); per-pixel (mese_prepare + mese_range_fast) and batch
+// no phase and multiplies every density by s. With s a power of two (2^±50, 2^±100 ≈ 1e±30) b × s
+// is exact in float and b/b₀ is bit-identical, so the results must be exactly the unit-scale ones
+// (in original units q and the old D coefficients spanned 2^∓200 there, outside float: this
+// failed before the normalisation). Per-pixel (mese_prepare + mese_range_fast) and batch
 // (mese_prepare_batch + mese_range_fast_batch) alike.
 TEST(MeseRangeTest, FastPathsAreScaleInvariant) {
   std::mt19937_64 rng(8);
@@ -344,10 +343,9 @@ TEST(MeseRangeTest, FastPathsAreScaleInvariant) {
     };
     std::vector<MeseRange<float>> unit_single, unit_batch;
     run(1.0, unit_single, unit_batch);
-    for (double scale : {1e-30, 1e-20, 1e-10, 1e10, 1e20, 1e30}) {
+    for (double scale : {0x1p-100, 0x1p-50, 0x1p50, 0x1p100}) {
       std::vector<MeseRange<float>> single, batch;
       run(scale, single, batch);
-      double worst_phase = 0, worst_density = 0;
       for (int p = 0; p < kPixels; ++p) {
         for (int path = 0; path < 2; ++path) {
           const MeseRange<float>& want = path == 0 ? unit_single[p] : unit_batch[p];
@@ -357,16 +355,15 @@ TEST(MeseRangeTest, FastPathsAreScaleInvariant) {
           ASSERT_EQ(got.status, want.status) << where;
           ASSERT_EQ(got.status, PixelStatus::ok) << where;
           ASSERT_EQ(got.peak_count, want.peak_count) << where;
-          worst_phase = std::max(worst_phase, circular_distance(got.phase_rad, want.phase_rad));
-          for (int k = 0; k < got.peak_count; ++k)
-            worst_density = std::max(
-                worst_density,
-                std::abs(double(got.peak_density_of[k]) / scale / double(want.peak_density_of[k]) -
-                         1.0));
+          EXPECT_EQ(got.phase_rad, want.phase_rad) << where;
+          EXPECT_EQ(got.max_density, static_cast<float>(want.max_density * scale)) << where;
+          for (int k = 0; k < got.peak_count; ++k) {
+            EXPECT_EQ(got.peak_phase[k], want.peak_phase[k]) << where;
+            EXPECT_EQ(got.peak_density_of[k], static_cast<float>(want.peak_density_of[k] * scale))
+                << where;
+          }
         }
       }
-      EXPECT_LT(worst_phase, 1e-5) << "m=" << m << " scale=" << scale;
-      EXPECT_LT(worst_density, 1e-3) << "m=" << m << " scale=" << scale;
     }
   }
 }
