@@ -359,13 +359,15 @@ void BatchSolver::mese_returns(const MeseRange<float>& peak, PixelResult& r) con
   // MESE is a density, so they carry no weight (0, as direct).
   r.range = peak.range_m;
   const float threshold = params_.relative_threshold * peak.max_density;
+  // Branch-free compaction (whether a peak counts is data-dependent: a branch mispredicts): every
+  // peak is stored at the next free slot, which advances only if it counts.
+  std::array<float, kMaxOrder + 1> range{};
   int above = 0;
-  for (int k = 0; k < peak.peak_count; ++k) {
-    if (!(peak.peak_density_of[k] >= threshold)) continue;
-    if (above > 0 && above < kMaxReturns)
-      r.further_range[above - 1] = peak.peak_phase[k] * meters_per_radian_;
-    ++above;
+  for (int k = 0; k < std::min(peak.peak_count, kMaxOrder); ++k) {
+    range[above] = peak.peak_phase[k] * meters_per_radian_;
+    above += peak.peak_density_of[k] >= threshold;
   }
+  for (int i = 1; i < kMaxReturns; ++i) r.further_range[i - 1] = i < above ? range[i] : 0.0f;
   r.returns = static_cast<std::uint8_t>(above);
 }
 
@@ -835,13 +837,19 @@ PixelResult BatchSolver::first_return_of(const PisarenkoResult<float>& fit) cons
   float strongest = 0;
   for (int k = 0; k < count; ++k) strongest = std::max(strongest, fit.weight[k]);
   const float threshold = params_.relative_threshold * strongest;
+  // Branch-free compaction as in mese_returns.
+  std::array<float, kMaxOrder + 1> range{}, weight{};
   int above = 0, further = 0;
   for (int k = 0; k < count; ++k) {
-    if (!(fit.weight[k] > 0.0f && fit.weight[k] >= threshold)) continue;
-    ++above;
-    if (k == first.direct_index || further == kMaxReturns - 1) continue;
-    r.further_range[further] = fit.phase[k] * meters_per_radian_;
-    r.further_weight[further++] = fit.weight[k];
+    const bool counts = (fit.weight[k] > 0.0f) & (fit.weight[k] >= threshold);
+    range[further] = fit.phase[k] * meters_per_radian_;
+    weight[further] = fit.weight[k];
+    above += counts;
+    further += counts & (k != first.direct_index);
+  }
+  for (int i = 0; i < kMaxReturns - 1; ++i) {
+    r.further_range[i] = i < further ? range[i] : 0.0f;
+    r.further_weight[i] = i < further ? weight[i] : 0.0f;
   }
   r.returns = static_cast<std::uint8_t>(above);
   return r;
@@ -873,6 +881,7 @@ ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b
   ModelSelectionOptions<float> options;
   // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
   options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
+  options.eigen_tolerance = 1e-3f;  // λ_min to 1e-3·η, not to the float floor (≈ 20 % at m = 4)
   return select_model<float>(b, options);
 }
 
