@@ -10,8 +10,11 @@
 // Setup (scene loading, resizing, the first render) stays outside the timed loops.
 //   build/bench/sim_bench --benchmark_filter='BM_SimFrame'
 //   build/bench/sim_bench --scenes=mirror_wall,corner       (a subset of the scenes)
+//   build/bench/sim_bench --scenes=mirror_wall,corner_range --benchmark_filter='BM_SimFrame/.*@'
+//                                     the pipeline's plans: m = 3 @ 23 MHz and m = 4 @ 16 MHz
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -58,8 +61,16 @@ Scene at_resolution(Scene scene, std::uint32_t width, std::uint32_t height) {
 struct Case {
   std::string scene;
   std::uint32_t width = 0, height = 0;
+  /// The plan of the pipeline's configurations (issue 5): harmonics m and base frequency f
+  /// replace the scene camera's capture block; 0 keeps the scene's.
+  std::uint32_t order = 0;
+  double base_frequency_hz = 0;
   std::string label() const {
-    return scene + "/" + std::to_string(width) + "x" + std::to_string(height);
+    std::string l = scene + "/" + std::to_string(width) + "x" + std::to_string(height);
+    if (order > 0)
+      l += "/m" + std::to_string(order) + "@" +
+           std::to_string(int(std::lround(base_frequency_hz * 1e-6))) + "MHz";
+    return l;
   }
 };
 
@@ -72,7 +83,12 @@ std::map<std::string, std::unique_ptr<Simulator>>& prepared() {
 Scene load_case(const Case& c) {
   const Scene scene =
       tofpipe::sim::load_scene((source_dir() / "sim" / "scenes" / (c.scene + ".yaml")).string());
-  return at_resolution(scene, c.width, c.height);
+  Scene out = at_resolution(scene, c.width, c.height);
+  if (c.order > 0) {
+    out.cameras.front().capture.order = c.order;
+    out.cameras.front().capture.base_frequency_hz = c.base_frequency_hz;
+  }
+  return out;
 }
 
 Simulator& simulator_for(const Case& c) {
@@ -178,6 +194,17 @@ int main(int argc, char** argv) {
             ->UseRealTime()
             ->Unit(benchmark::kMillisecond)
             ->MinTime(0.5);
+      }
+    }
+    // The two plans of issue 5's pipeline targets, at the pipeline's 320×240: the sim node's CPU
+    // per frame in each (m = 3 @ 23 MHz: 16 quads; m = 4 @ 16 MHz: 20 quads).
+    if (scene.is_static() && (name == "mirror_wall" || name == "corner_range")) {
+      for (const auto& [order, hz] : {std::pair{3u, 23e6}, std::pair{4u, 16e6}}) {
+        const Case c{name, 320, 240, order, hz};
+        benchmark::RegisterBenchmark(("BM_SimFrame/" + c.label()).c_str(), sim_frame, c)
+            ->UseRealTime()
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(1.0);
       }
     }
   }

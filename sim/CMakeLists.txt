@@ -9,6 +9,11 @@ tofpipe_library(NAME sim
   SOURCES ${TOFPIPE_SIM_SOURCES}
   PUBLIC_LIBS tofpipe::core tofpipe::msgs
   PRIVATE_LIBS yaml-cpp OpenEXR::OpenEXR)
+# The sensor's lockstep noise loops vectorise only when sqrt and floor need not set errno and FP
+# exceptions need not be kept exact (their arguments there are never negative or NaN); neither
+# option reorders arithmetic, so the results are the same correctly rounded values.
+set_source_files_properties(src/sensor_sample.cpp PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-fno-trapping-math")
 
 if(TOFPIPE_BUILD_TESTS)
   add_subdirectory(tests)

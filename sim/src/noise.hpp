@@ -54,7 +54,19 @@ class Xoshiro256pp {
   /// Uniform in (0, 1) (never 0 or 1: safe for log).
   double uniform() noexcept { return (double((*this)() >> 11) + 0.5) * 0x1.0p-53; }
 
+  /// The raw state, so that lane-parallel code (sensor_sample.hpp) can step several generators
+  /// in lockstep and hand one back to the scalar code (the Ziggurat's slow path) and take it
+  /// back: the sequence of each generator stays exactly the scalar one.
+  using State = std::array<std::uint64_t, 4>;
+  static Xoshiro256pp from_state(const State& state) noexcept {
+    Xoshiro256pp rng;
+    rng.state_ = state;
+    return rng;
+  }
+  const State& state() const noexcept { return state_; }
+
  private:
+  Xoshiro256pp() = default;
   static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
     return (x << k) | (x >> (64 - k));
   }

@@ -26,7 +26,9 @@
 #include <vector>
 
 #include "noise.hpp"
+#include "sensor_sample.hpp"
 #include "tofpipe/core/conventions.hpp"
+#include "tofpipe/msgs/limits.hpp"
 #include "waveform.hpp"
 
 namespace tofpipe::sim {
@@ -39,13 +41,7 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kNegligibleComponent = 1e-4;
 constexpr std::size_t kMaxQuads = 256;             // stack arrays of expose()
 constexpr std::size_t kMaxComponentsTotal = 4096;  // stack arrays of expose()
-constexpr std::size_t kChunk = 512;                // pixels per inner-loop chunk
-/// Expected electrons are capped here before noise (far above any full well; keeps the
-/// arithmetic finite for absurd weights).
-constexpr double kMaxElectrons = 1e15;
-constexpr double kMaxWeight = 1e12;  ///< largest |weight| of a return or bin [a.u.]
-/// Read noise [e] from which shot and read noise above kPoissonExactBelow are drawn as one normal.
-constexpr double kFuseReadNoiseAbove = 1.0;
+constexpr double kMaxWeight = 1e12;                ///< largest |weight| of a return or bin [a.u.]
 // Stream tags of the random keys (so FPN, glitches and noise never share a sequence).
 constexpr std::uint64_t kStreamGain = 1, kStreamDelay = 2, kStreamGlitch = 3, kStreamNoise = 4;
 /// Device key of a camera without fpn_seed: this constant xor its sensor_id (a nonzero constant
@@ -872,76 +868,63 @@ void SensorModel::expose(std::uint64_t frame_index, std::span<const QuadDrive> q
 
 /// Rows [row_begin_index, row_end_index) of every quad: means, noise, ADC. Returns the count of
 /// saturated pixel·quads. Each (frame, quad, row) draws from its own generator, so the result
-/// does not depend on which thread runs which rows.
+/// does not depend on which thread runs which rows. Rows go in groups of kLanes, one generator
+/// per lane (sensor_sample.hpp): the group's means are laid out lane-interleaved, noised in
+/// lockstep and written back row by row.
 std::uint32_t SensorModel::Impl::expose_rows(const SensorExposeJob& job,
                                              std::uint32_t row_begin_index,
                                              std::uint32_t row_end_index) const noexcept {
+  using detail::kLanes;
   const Impl& m = *this;
   const std::size_t nq = m.quads.size();
-  const double inv_gain = 1.0 / m.spec.conversion_gain_e_per_dn;
-  const double black = m.spec.black_level_dn;
-  const double full_well = m.spec.full_well_electrons;
-  const double read_noise = m.spec.read_noise_electrons;
-  const bool shot = m.spec.shot_noise;
-  const double read_variance = read_noise * read_noise;
-  const bool fused = shot && read_noise >= kFuseReadNoiseAbove;
-  const double max_dn = m.max_dn;
+  const detail::SampleParams params = detail::sample_params(
+      m.spec.conversion_gain_e_per_dn, m.spec.black_level_dn, m.spec.full_well_electrons,
+      m.spec.read_noise_electrons, m.spec.shot_noise, m.max_dn);
+  const std::size_t width = m.width;
 
   std::uint32_t saturated = 0;
-  std::array<float, kChunk> mu;
-  for (std::uint32_t row = row_begin_index; row < row_end_index; ++row) {
+  // Per group of kLanes rows of one quad and chunk of kChunk columns: means [e] and DN,
+  // lane-interleaved ([x·kLanes + lane]), and one row's means being summed (33 KB of stack). The
+  // lanes' generators carry over from chunk to chunk, so a row is one stream however it is cut.
+  constexpr std::size_t kChunk = msgs::Limits::MAX_WIDTH;
+  alignas(64) std::array<float, kLanes * kChunk> mu;
+  alignas(64) std::array<std::uint16_t, kLanes * kChunk> dn;
+  alignas(64) std::array<float, kChunk> row_mu;
+  for (std::uint32_t row0 = row_begin_index; row0 < row_end_index; row0 += kLanes) {
+    const unsigned active = std::min<unsigned>(kLanes, row_end_index - row0);
+    if (active < kLanes) mu.fill(0.0f);  // the idle lanes read zeros
     for (std::size_t qi = 0; qi < nq; ++qi) {
-      detail::Xoshiro256pp rng(
-          detail::hash_key({m.seed, m.camera, job.frame_index, qi, row, kStreamNoise}));
       const Impl::Quad& quad = m.quads[qi];
-      const std::size_t row_begin = qi * m.pixels + std::size_t(row) * m.width;
-      std::uint16_t* image = job.images + row_begin;
-      for (std::uint32_t x0 = 0; x0 < m.width; x0 += kChunk) {
-        const std::uint32_t n = std::min<std::uint32_t>(kChunk, m.width - x0);
-        if (job.use_mean[qi]) {
-          const float* mean = m.mean_f.data() + row_begin + x0;
-          for (std::uint32_t i = 0; i < n; ++i) mu[i] = mean[i];
-        } else {
-          const float* dc = m.dc.data() + row_begin + x0;
-          for (std::uint32_t i = 0; i < n; ++i) mu[i] = dc[i];
-          const std::size_t pixel0 = std::size_t(row) * m.width + x0;
-          for (std::uint32_t c = quad.first; c < quad.first + quad.count; ++c) {
-            const std::complex<float>* field =
-                m.fields.data() + m.components[c].field * m.pixels + pixel0;
-            const float re = job.rotated[c].real(), im = job.rotated[c].imag();
-            for (std::uint32_t i = 0; i < n; ++i)
-              mu[i] += re * field[i].real() - im * field[i].imag();
-          }
-        }
-        for (std::uint32_t i = 0; i < n; ++i) {
-          double mean = mu[i];
-          if (!(mean > 0.0)) mean = 0.0;                   // also catches NaN
-          if (mean > kMaxElectrons) mean = kMaxElectrons;  // (reads saturated anyway)
-          double e;                                        // electrons after shot and read noise
-          bool clipped;
-          if (fused && mean >= detail::kPoissonExactBelow) {
-            // Shot + read noise in one draw: N(μ, μ + σ_r²). The Poisson lattice the separate
-            // draws would keep is smeared out by σ_r ≥ 1 e (its ripple ~e^{−2π²σ_r²} < 3e-9);
-            // the full well applies to the sum (differs from the charge by ~σ_r).
-            e = mean + std::sqrt(mean + read_variance) * double(detail::standard_normal(rng));
-            clipped = e >= full_well;
+      detail::LaneStreams rng;
+      for (unsigned j = 0; j < active; ++j) {
+        rng.set(j, detail::Xoshiro256pp(detail::hash_key(
+                       {m.seed, m.camera, job.frame_index, qi, row0 + j, kStreamNoise})));
+      }
+      for (std::size_t x0 = 0; x0 < width; x0 += kChunk) {
+        const std::size_t n = std::min(kChunk, width - x0);
+        for (unsigned j = 0; j < active; ++j) {
+          const std::size_t pixel0 = std::size_t(row0 + j) * width + x0;
+          const float* row;
+          if (job.use_mean[qi]) {
+            row = m.mean_f.data() + qi * m.pixels + pixel0;
           } else {
-            const double electrons = shot ? detail::poisson(mean, rng) : mean;
-            clipped = electrons >= full_well;
-            e = read_noise > 0 ? electrons + read_noise * double(detail::standard_normal(rng))
-                               : electrons;
-          }
-          double dn = max_dn;
-          if (!clipped) {
-            dn = std::floor(e * inv_gain + black + 0.5);
-            if (!(dn < max_dn)) {  // also NaN: never cast a NaN to an integer
-              dn = max_dn;
-              clipped = true;
+            const float* dc = m.dc.data() + qi * m.pixels + pixel0;
+            std::copy(dc, dc + n, row_mu.begin());
+            for (std::uint32_t c = quad.first; c < quad.first + quad.count; ++c) {
+              const std::complex<float>* field =
+                  m.fields.data() + m.components[c].field * m.pixels + pixel0;
+              const float re = job.rotated[c].real(), im = job.rotated[c].imag();
+              for (std::size_t i = 0; i < n; ++i)
+                row_mu[i] += re * field[i].real() - im * field[i].imag();
             }
-            if (dn < 0) dn = 0;
+            row = row_mu.data();
           }
-          saturated += clipped ? 1u : 0u;
-          image[x0 + i] = std::uint16_t(dn);
+          for (std::size_t i = 0; i < n; ++i) mu[i * kLanes + j] = row[i];
+        }
+        saturated += detail::sample_lanes(mu.data(), n, active, params, rng, dn.data());
+        for (unsigned j = 0; j < active; ++j) {
+          std::uint16_t* image = job.images + qi * m.pixels + std::size_t(row0 + j) * width + x0;
+          for (std::size_t i = 0; i < n; ++i) image[i] = dn[i * kLanes + j];
         }
       }
     }

@@ -7,4 +7,5 @@ tofpipe_test(transient_binning_test transient_binning_test.cpp LIBS tofpipe::sim
 tofpipe_test(scene_loader_test scene_loader_test.cpp LIBS tofpipe::sim)
 tofpipe_test(sensor_model_test sensor_model_test.cpp LIBS tofpipe::sim)
 tofpipe_test(sensor_noise_test sensor_noise_test.cpp LIBS tofpipe::sim)
+tofpipe_test(sensor_sample_test sensor_sample_test.cpp LIBS tofpipe::sim)
 tofpipe_test(transient_cube_test transient_cube_test.cpp LIBS tofpipe::sim)
