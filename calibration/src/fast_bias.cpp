@@ -9,6 +9,8 @@
 #include <cstring>
 #include <limits>
 
+#include "tofpipe/core/lane_levinson.hpp"
+
 namespace tofpipe::calibration {
 namespace {
 
@@ -51,65 +53,10 @@ bool any(I mask) noexcept {
   return bits != 0;
 }
 
-/// Levinson on A₀ − x·I (A₀ = B with zero diagonal) for all lanes: prediction errors E_0..E_M,
-/// the first failed order (−1 = positive definite) and the Newton upper bound
-/// min_k (x + E_k/‖a_k‖²) of λ_min(A₀) (meaningful where positive definite).
+/// One Levinson pass of every lane (core/include/tofpipe/core/lane_levinson.hpp), with the proven
+/// lower bound (`lower`) that the main loop keeps.
 template <int M>
-struct Pass {
-  std::array<V, M + 1> error;
-  I failed;
-  V newton;
-  /// x + 1/Σ_k ‖a_k‖²/E_k: Newton from the left on det(A₀ − λI) = Π_k E_k(λ), a lower bound of
-  /// λ_min(A₀) (meaningful where positive definite; see lower_bound_note below).
-  V lower;
-};
-
-template <int M>
-void levinson(const std::array<V, M + 1>& br, const std::array<V, M + 1>& bi, V x,
-              Pass<M>& out) noexcept {
-  std::array<V, M + 1> ar{}, ai{};
-  ar[0] = splat(1.0f);
-  V error = -x;
-  I positive = error > 0.0f;
-  I failed = positive ? I{} - 1 : I{};
-  out.error[0] = error;
-  V newton = x + error;                    // order 0: ‖a_0‖² = 1
-  error = positive ? error : splat(1.0f);  // failed lanes go on harmlessly
-  V inverse = 1.0f / error;
-  V inverse_sum = inverse;  // Σ_k ‖a_k‖²/E_k
-  for (int k = 1; k <= M; ++k) {
-    V dr = br[k], di = bi[k];
-    for (int l = 1; l < k; ++l) {
-      dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
-      di += br[k - l] * ai[l] + bi[k - l] * ar[l];
-    }
-    const V minus_inverse = -inverse;  // 1/E_{k−1}, shared with the sum below
-    const V kr = dr * minus_inverse, ki = di * minus_inverse;
-    for (int l = 0, r = k; l <= r; ++l, --r) {
-      const V alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
-      ar[l] = alr + (kr * arr + ki * ari);
-      ai[l] = ali + (ki * arr - kr * ari);
-      if (l != r) {
-        ar[r] = arr + (kr * alr + ki * ali);
-        ai[r] = ari + (ki * alr - kr * ali);
-      }
-    }
-    error *= 1.0f - (kr * kr + ki * ki);
-    V norm2 = ar[0] * ar[0] + ai[0] * ai[0];
-    for (int l = 1; l <= k; ++l) norm2 += ar[l] * ar[l] + ai[l] * ai[l];
-    out.error[k] = error;
-    newton = vmin(newton, x + error / norm2);
-    const I ok = (error > 0.0f) & ((error - error) == 0.0f);  // positive and finite
-    failed = (positive & ~ok) ? I{} + k : failed;
-    positive &= ok;
-    error = positive ? error : splat(1.0f);
-    inverse = 1.0f / error;
-    inverse_sum += norm2 * inverse;
-  }
-  out.failed = positive ? I{} - 1 : failed;
-  out.newton = newton;
-  out.lower = x + 1.0f / inverse_sum;
-}
+using Pass = core::LaneLevinsonPass<M, V>;
 
 /// E_j per lane at the lane's order j.
 template <int M>
@@ -158,7 +105,7 @@ FastBiasLanes solve(FastBiasBlock& block, std::uint32_t mask,
   Pass<M> at;
   int passes = 1;
   V hi = epsilon - b0;
-  levinson<M>(br, bi, hi, at);
+  core::lane_levinson<M, true>(br, bi, hi, at);
   I active = lane_used & (at.failed >= 0);
   if (any(active)) {
     // The failed test point is the upper end of the bracket.
@@ -175,7 +122,7 @@ FastBiasLanes solve(FastBiasBlock& block, std::uint32_t mask,
     for (int attempt = 0; attempt < 3 && any(need_lo); ++attempt) {
       if (attempt == 1) lo = need_lo ? vmin(vmax(-(1.0f + kGammaWide) * b0, gershgorin), lo) : lo;
       if (attempt == 2) lo = need_lo ? gershgorin : lo;
-      levinson<M>(br, bi, need_lo ? lo : gershgorin, at);
+      core::lane_levinson<M, true>(br, bi, need_lo ? lo : gershgorin, at);
       ++passes;
       const I pd = need_lo & (at.failed < 0);
       const I failed = need_lo & (at.failed >= 0);
@@ -219,7 +166,7 @@ FastBiasLanes solve(FastBiasBlock& block, std::uint32_t mask,
       const V point = hi_evaluated ? secant : mid;
       active &= (point > lo) & (point <= hi);  // no representable progress left
       if (!any(active)) break;
-      levinson<M>(br, bi, active ? point : lo, at);
+      core::lane_levinson<M, true>(br, bi, active ? point : lo, at);
       ++passes;
       const I pd = active & (at.failed < 0);
       const I failed = active & (at.failed >= 0);

@@ -2,20 +2,21 @@
 // min_eigen_zero_diagonal runs kBiasBatchLanes pixels per Levinson pass, one pixel per lane of a
 // GCC vector. Only the O(m²) recursion is vectorised; the bracket control (Newton bound, Illinois
 // secant, bisection safeguard) is min_eigen's scalar code run per lane on that lane's numbers, and
-// the recursion performs min_eigen's float operations in the same order, so each lane follows the
-// per-pixel iteration step by step (toeplitz.cpp documents the method).
+// the recursion (lane_levinson.hpp, shared with calibration's fast_bias) performs min_eigen's
+// float operations in the same order, so each lane follows the per-pixel iteration step by step
+// up to the rounding of fused multiply-adds (toeplitz.cpp documents the method).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 
+#include "tofpipe/core/lane_levinson.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 namespace {
 
 typedef float BiasVector __attribute__((vector_size(kBiasBatchLanes * sizeof(float))));
-typedef int BiasMask __attribute__((vector_size(kBiasBatchLanes * sizeof(int))));
 
 bool finite_pixel(const std::array<Complex<float>, kMaxSize>& b, int size) noexcept {
   for (int j = 0; j < size; ++j)
@@ -23,74 +24,11 @@ bool finite_pixel(const std::array<Complex<float>, kMaxSize>& b, int size) noexc
   return true;
 }
 
-/// levinson_shifted of A₀ − x·I (A₀ = the lanes' B with zero diagonal) for every lane at once:
-/// the prediction errors E_k, k = 0..M, min_eigen's Newton bound and the first order at which the
-/// recursion failed (−1: positive definite). Orders after a failure hold harmless values.
+/// levinson_shifted of A₀ − x·I for every lane at once (lane_levinson.hpp): E_k, min_eigen's
+/// Newton bound (its divisions run there in SIMD; per lane they are the bulk of the bracket
+/// control's cost) and the first failed order (−1: positive definite).
 template <int M>
-struct LaneLevinson {
-  std::array<std::array<float, kBiasBatchLanes>, M + 1> error;
-  std::array<int, kBiasBatchLanes> failed_at;
-  /// min_k (x + E_k/‖a_k‖²): min_eigen's Newton upper bound of λ_min (used where PD). The
-  /// divisions run here in SIMD; per lane they are the bulk of the bracket control's cost.
-  std::array<float, kBiasBatchLanes> newton_bound;
-};
-
-template <int M>
-void lane_levinson(const std::array<BiasVector, M + 1>& br, const std::array<BiasVector, M + 1>& bi,
-                   const BiasVector& shift, LaneLevinson<M>& out) noexcept {
-  using V = BiasVector;
-  const V zero = shift * 0.0f;
-  std::array<V, M + 1> ar, ai;
-  for (int k = 0; k <= M; ++k) {
-    ar[k] = zero;
-    ai[k] = zero;
-  }
-  ar[0] = zero + 1.0f;
-  // b[0] of A₀ is 0: E_0 = 0 − x, exactly as levinson_shifted computes b0 − shift.
-  V error = zero - shift;
-  BiasMask positive = error > 0.0f;
-  BiasMask failed_order = positive ? BiasMask{} - 1 : BiasMask{};
-  std::memcpy(out.error[0].data(), &error, sizeof(V));
-  V newton = shift + error;                // order 0: ‖a_0‖² = 1
-  error = positive ? error : zero + 1.0f;  // failed lanes go on harmlessly
-  for (int k = 1; k <= M; ++k) {
-    // Δ_k = Σ b_{k−l} a_l, each complex product formed first and then added (as multiply()).
-    V dr = br[k];
-    V di = bi[k];
-    for (int l = 1; l < k; ++l) {
-      const V pr = br[k - l] * ar[l] - bi[k - l] * ai[l];
-      const V pi = br[k - l] * ai[l] + bi[k - l] * ar[l];
-      dr = dr + pr;
-      di = di + pi;
-    }
-    const V minus_inverse = -1.0f / error;
-    const V kr = dr * minus_inverse;
-    const V ki = di * minus_inverse;
-    // a ← [a; 0] + κ [0; J conj(a)] (multiply_conj(κ, a) = (κr·ar + κi·ai, κi·ar − κr·ai)).
-    for (int l = 0, r = k; l <= r; ++l, --r) {
-      const V alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
-      ar[l] = alr + (kr * arr + ki * ari);
-      ai[l] = ali + (ki * arr - kr * ari);
-      if (l != r) {
-        ar[r] = arr + (kr * alr + ki * ali);
-        ai[r] = ari + (ki * alr - kr * ali);
-      }
-    }
-    error *= 1.0f - (kr * kr + ki * ki);
-    V norm2 = zero;
-    for (int l = 0; l <= k; ++l) norm2 += ar[l] * ar[l] + ai[l] * ai[l];
-    std::memcpy(out.error[k].data(), &error, sizeof(V));
-    const V bound = shift + error / norm2;
-    newton = bound < newton ? bound : newton;  // std::min(newton, bound)
-    const BiasMask ok = (error > 0.0f) & ((error - error) == 0.0f);
-    failed_order = (positive & ~ok) ? BiasMask{} + k : failed_order;
-    positive &= ok;
-    error = positive ? error : zero + 1.0f;
-  }
-  std::memcpy(out.newton_bound.data(), &newton, sizeof(V));
-  std::memcpy(out.failed_at.data(), &failed_order, sizeof(BiasMask));
-  for (int l = 0; l < kBiasBatchLanes; ++l) out.failed_at[l] = positive[l] ? -1 : out.failed_at[l];
-}
+using LaneLevinson = LaneLevinsonPass<M, BiasVector>;
 
 /// One lane's bracket state: min_eigen's locals.
 struct LaneBracket {
@@ -139,18 +77,18 @@ void zero_diagonal_min_eigen_lanes(const std::array<Complex<float>, kMaxSize>* p
   LaneLevinson<M> at;
   V shift;
   std::memcpy(&shift, x.data(), sizeof(V));
-  lane_levinson<M>(br, bi, shift, at);
+  lane_levinson<M, false>(br, bi, shift, at);
   bool any_active = false;
   for (int l = 0; l < lanes; ++l) {
     LaneBracket& s = lane[l];
     lambda[l] = 0.0f;
     if (!(scale[l] > 0.0f) || !std::isfinite(scale[l])) continue;  // B = 0: λ = 0
-    if (at.failed_at[l] >= 0) {
+    if (at.failed[l] >= 0) {
       lambda[l] = std::numeric_limits<float>::quiet_NaN();  // scalar path (Gershgorin retries)
       continue;
     }
     s.lo = x[l];
-    s.hi = std::min(0.0f, at.newton_bound[l]);
+    s.hi = std::min(0.0f, at.newton[l]);
     for (int k = 0; k <= M; ++k) s.error_lo[k] = at.error[k][l];
     s.width_history.fill(std::numeric_limits<float>::infinity());
     s.active = true;
@@ -191,20 +129,20 @@ void zero_diagonal_min_eigen_lanes(const std::array<Complex<float>, kMaxSize>* p
     for (int l = 0; l < lanes; ++l) any_active = any_active || lane[l].active;
     if (!any_active) break;
     std::memcpy(&shift, x.data(), sizeof(V));
-    lane_levinson<M>(br, bi, shift, at);
+    lane_levinson<M, false>(br, bi, shift, at);
     for (int l = 0; l < lanes; ++l) {
       LaneBracket& s = lane[l];
       if (!s.active) continue;
-      if (at.failed_at[l] < 0) {
+      if (at.failed[l] < 0) {
         s.lo = x[l];
-        const float new_hi = std::min(s.hi, at.newton_bound[l]);
+        const float new_hi = std::min(s.hi, at.newton[l]);
         for (int k = 0; k <= M; ++k) s.error_lo[k] = at.error[k][l];
         s.hi_evaluated = s.hi_evaluated && new_hi >= s.hi;
         s.hi_weight *= 0.5f;
         s.hi = std::max(new_hi, s.lo);
       } else {
         s.hi = x[l];
-        s.hi_failed_at = at.failed_at[l];
+        s.hi_failed_at = at.failed[l];
         for (int k = 0; k <= M; ++k) s.error_hi[k] = at.error[k][l];
         s.hi_evaluated = true;
         s.hi_weight = 1.0f;
