@@ -881,6 +881,10 @@ ModelDecision<float> BatchSolver::decide_model(std::span<const Complex<float>> b
   ModelSelectionOptions<float> options;
   // BatchParams::noise_sigma is per real component; select_model wants σ² = E|n_j|².
   options.noise_sigma = float(params_.noise_sigma * std::numbers::sqrt2);
+  // Fits of more than K_max returns are never kept: select_model stops as soon as it proves
+  // none of ≤ K_max can be tested (model_selection.hpp, max_returns).
+  options.max_returns = max_sparse_returns_;
+  options.eigen_tolerance = 1e-3f;  // λ_min to 1e-3·η, not to the float floor (≈ 20 % at m = 4)
   return select_model<float>(b, options);
 }
 

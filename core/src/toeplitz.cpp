@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "min_eigen_bracket.hpp"
+
 namespace tofpipe::core {
 namespace {
 
@@ -112,7 +114,6 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
   const int m = n - 1;
   const T scale = toeplitz_scale(b);
   r.scale = scale;
-  const T b0 = b[0].real();
   if (!(scale > T(0)) || !std::isfinite(scale)) {
     // B = 0: every vector is an eigenvector of λ = 0; the recursion degenerates at order 0.
     r.converged = std::isfinite(scale);
@@ -120,97 +121,16 @@ MinEigen<T> min_eigen(std::span<const Complex<T>> b, T relative_degeneracy_toler
     r.multiplicity_hint = m + 1;
     return r;
   }
-  constexpr T eps = std::numeric_limits<T>::epsilon();
-  // Below every Gershgorin disc, with a margin so that B − lo·I is PD despite rounding.
-  T lo = b0 - (scale - std::abs(b0)) - T(16) * eps * scale;
-  T hi = b0;  // Rayleigh quotient of e₀
-  Levinson<T> at_lo = levinson_shifted<T>(b, lo);
-  for (int guard = 0; !at_lo.positive_definite && guard < 8; ++guard) {
-    lo -= scale;
-    at_lo = levinson_shifted<T>(b, lo);
-  }
-  if (!at_lo.positive_definite) return r;  // cannot happen for finite input; stay bounded
-
-  // Newton step from a PD point x: for every order k, E_k(λ) is concave and decreasing with
-  // E_k' = −‖a_k‖², so x + E_k/‖a_k‖² ≥ λ_min(B_{k+1}) ≥ λ_min(B) (Cauchy interlacing).
-  auto newton_upper = [m](const Levinson<T>& at, T x, T bound) noexcept {
-    for (int k = 0; k <= m; ++k) {
-      bound = std::min(bound, x + at.prediction_error[k] / at.predictor_norm2[k]);
-    }
-    return bound;
-  };
-  hi = newton_upper(at_lo, lo, hi);
-  bool hi_evaluated = false;
-  Levinson<T> at_hi;
-  // Illinois modification of regula falsi: each time the failing end is retained, its function
-  // value is halved, so the secant cannot creep towards the root from one side only.
-  T hi_weight = T(1);
-  // Valid data have λ_min ≥ 0 and sparse data λ_min ≈ 0: the plain recursion (shift 0) is the
-  // most informative first probe, far better than the Gershgorin bound.
-  if (lo < T(0) && hi > T(0)) {
-    const Levinson<T> at_zero = levinson_shifted<T>(b, T(0));
-    if (at_zero.positive_definite) {
-      lo = T(0);
-      at_lo = at_zero;
-      hi = newton_upper(at_lo, lo, hi);
-    } else {
-      hi = T(0);
-      at_hi = at_zero;
-      hi_evaluated = true;
-    }
-  }
-  const T stop_width = T(4) * eps * scale;
-  constexpr int kMaxIterations = 100;
-  // Widths after the last three evaluations: if three evaluations did not halve the bracket,
-  // the secant is misled (failure at a lower order than the root's) and we bisect.
-  std::array<T, 3> width_history{std::numeric_limits<T>::infinity(),
-                                 std::numeric_limits<T>::infinity(),
-                                 std::numeric_limits<T>::infinity()};
-  int it = 0;
-  for (; it < kMaxIterations && hi - lo > stop_width; ++it) {
-    T x;
-    if (!hi_evaluated) {
-      x = hi;  // Newton point: an upper bound; evaluating it yields E_j(hi) for the secant.
-    } else {
-      // Secant on the prediction error of the order at which the run at hi failed: the chord of
-      // a concave function undershoots its root, so x lands at or below λ_min(B_{j+1}).
-      const int j = std::max(at_hi.failed_at, 0);
-      const T e_lo = at_lo.prediction_error[j];
-      const T e_hi = hi_weight * at_hi.prediction_error[j];
-      x = (e_lo - e_hi > T(0)) ? lo + e_lo * (hi - lo) / (e_lo - e_hi) : T(0.5) * (lo + hi);
-      // Near a (numerically fuzzy) root the secant lands next to hi and fails again through
-      // rounding: stay at least the rounding floor below hi so the next PD point closes the gap.
-      x = std::min(x, hi - stop_width);
-      const bool slow = (hi - lo) > T(0.5) * width_history[it % 3];
-      if (!(x > lo && x < hi) || slow) x = T(0.5) * (lo + hi);
-    }
-    if (!(x > lo && x <= hi)) break;  // no representable progress left
-    const Levinson<T> at_x = levinson_shifted<T>(b, x);
-    if (at_x.positive_definite) {
-      lo = x;
-      at_lo = at_x;
-      const T new_hi = newton_upper(at_lo, lo, hi);
-      hi_evaluated = hi_evaluated && new_hi >= hi;
-      hi_weight *= T(0.5);
-      hi = std::max(new_hi, lo);
-    } else {
-      hi = x;
-      at_hi = at_x;
-      hi_evaluated = true;
-      hi_weight = T(1);
-    }
-    width_history[it % 3] = hi - lo;  // read back three evaluations later
-  }
-  r.iterations = it + 1;  // + the probe at shift 0 (the Gershgorin run is not counted)
-  r.lower = lo;
-  r.upper = hi;
-  r.lambda = lo + T(0.5) * (hi - lo);
-  r.converged = (hi - lo) <= T(64) * T(m + 1) * eps * scale;
+  const detail::EigenBracket<T> bracket = detail::min_eigen_bracket<T>(
+      b, scale, [](const Levinson<T>&, T, T) noexcept { return false; });
+  if (!bracket.valid) return r;  // cannot happen for finite input; stay bounded
+  detail::fill_from_bracket(bracket, m, scale, r);
+  const T lo = bracket.lo;
+  const T hi = bracket.hi;
+  const Levinson<T>& at_lo = bracket.at_lo;
 
   // Order detection (repeated λ_min): the first order whose zero-padded predictor is already a
   // kernel vector of B − λI up to the tolerance.
-  for (int k = 0; k <= m; ++k)
-    r.section_excess[k] = at_lo.prediction_error[k] / at_lo.predictor_norm2[k];
   const T degeneracy = std::max(relative_degeneracy_tolerance * scale, hi - lo);
   int order = m;
   for (int k = 0; k <= m; ++k) {

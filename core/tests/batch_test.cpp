@@ -513,6 +513,8 @@ TEST(Batch, AdaptivePicksTheCheapestModelPerPixel) {
   int counts[4] = {0, 0, 0, 0};
   ModelSelectionOptions<float> options;
   options.noise_sigma = float(sigma * std::sqrt(2.0));
+  options.max_returns = m - 2;      // BatchSolver::decide_model's cap (adaptive_max_sparse_returns)
+  options.eigen_tolerance = 1e-3f;  // and its eigen bracket
   int sparse_to_mese = 0;
   for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
     auto decision = select_model<float>(tile.pixels[p], options);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "toeplitz_reference.hpp"
+#include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
 namespace {
@@ -220,6 +221,106 @@ TEST(Fuzz, SelectModelNeverProducesNaN) {
     ASSERT_GE(d.returns, 0);
     ASSERT_LE(d.returns, m);
   }
+}
+
+}  // namespace
+}  // namespace tofpipe::core
+
+namespace tofpipe::core {
+namespace {
+
+/// A capped decision (ModelSelectionOptions::max_returns = K_max < m) is the uncapped one for
+/// every pixel whose uncapped decision came from fits of order ≤ K_max, and otherwise one that
+/// keeps no fit (adaptive hands such pixels to the MESE). Scenes: 1–3 Diracs, lobes, Dirac + tail,
+/// flat light, raw and biased, SNR 30..3000, m = 2..8, every K_max < m (float hot path).
+TEST(ModelSelection, ReturnCapKeepsEveryDecisionOfAtMostKMaxReturns) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> u(0, kTwoPi), w(0.1, 1.0), unit(0, 1);
+  int same = 0, capped = 0, stopped_early = 0, total = 0, loose_same = 0, loose_total = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int m = 2 + trial % (kMaxOrder - 1);
+    const double snr = std::pow(10.0, 1.5 + 2.0 * unit(rng));
+    std::vector<cd> b;
+    switch (trial % 5) {
+      case 0:
+      case 1: {
+        const int k = 1 + trial % 3;
+        std::vector<double> phases, weights;
+        for (int r = 0; r < k; ++r) {
+          phases.push_back(u(rng));
+          weights.push_back(w(rng));
+        }
+        b = testing::sparse_moments(m, phases, weights, 0.05 * unit(rng));
+        break;
+      }
+      case 2:
+        b = lobe(m, 0.7, u(rng), 0.2 + unit(rng), 0.3 * unit(rng));
+        break;
+      case 3: {  // a Dirac and the interreflection tail right behind it (the corner)
+        const double p = u(rng);
+        b = testing::sparse_moments(m, std::vector<double>{p}, std::vector<double>{0.6}, 0.02);
+        const auto tail = lobe(m, 0.4, p + 0.4, 0.35, 0);
+        for (int j = 0; j <= m; ++j) b[j] += tail[j];
+        break;
+      }
+      default:
+        b = lobe(m, 0.05, u(rng), 2.5, 0.9);  // nearly flat
+    }
+    const double sigma = std::abs(b[0]) / snr;
+    add_noise(b, sigma, rng);
+    std::vector<Complex<float>> bf(b.begin(), b.end());
+    if (trial % 2 == 0)
+      bias<float>(std::span<Complex<float>>(bf.data(), bf.size()), 4e-3f * 1.01f,
+                  BiasMode::raise_b0);
+    ModelSelectionOptions<float> options;
+    options.noise_sigma = float(sigma);
+    const ModelDecision<float> full = select_model<float>(bf, options);
+    {  // λ_min to 1e-3·η (adaptive's setting): the same decision unless a number sits at a
+       // threshold
+      ModelSelectionOptions<float> loose = options;
+      loose.eigen_tolerance = 1e-3f;
+      const ModelDecision<float> d = select_model<float>(bf, loose);
+      ++loose_total;
+      loose_same += d.model == full.model && d.returns == full.returns && d.status == full.status;
+      EXPECT_LE(std::abs(d.lambda_min - full.lambda_min), 1e-3f * full.noise_floor + 1e-6f * d.b0);
+    }
+    for (int cap = 1; cap < m; ++cap) {
+      options.max_returns = cap;
+      const ModelDecision<float> d = select_model<float>(bf, options);
+      ++total;
+      const bool kept_full =
+          (full.model == SceneModel::single_return || full.model == SceneModel::sparse) &&
+          full.tested_order >= 1 && full.tested_order <= cap;
+      if (kept_full || full.model == SceneModel::no_signal) {
+        ++same;
+        EXPECT_EQ(d.model, full.model) << "trial " << trial << " m " << m << " cap " << cap;
+        EXPECT_EQ(d.returns, full.returns) << "trial " << trial;
+        EXPECT_EQ(d.status, full.status) << "trial " << trial;
+        for (int k = 0; k < full.fit.count; ++k) {
+          EXPECT_EQ(d.fit.phase[k], full.fit.phase[k]) << "trial " << trial;
+          EXPECT_EQ(d.fit.weight[k], full.fit.weight[k]) << "trial " << trial;
+        }
+        continue;
+      }
+      ++capped;
+      // Nothing of ≤ cap returns explains the pixel: MESE-bound, and the same status (an
+      // early stop never reports the numerical failure of a bracket it did not run out).
+      const bool mese_bound =
+          d.model == SceneModel::diffuse || (d.model == SceneModel::sparse && d.returns > cap);
+      EXPECT_TRUE(mese_bound) << "trial " << trial << " m " << m << " cap " << cap << " model "
+                              << to_string(d.model) << " returns " << d.returns;
+      if (full.status != PixelStatus::numerical_failure) {
+        EXPECT_EQ(d.status, full.status) << "trial " << trial;
+      }
+      stopped_early += d.beyond_max_returns && d.lambda_min != full.lambda_min;
+    }
+  }
+  std::printf("return cap: %d of %d decisions as uncapped, %d MESE-bound (%d stopped early)\n",
+              same, total, capped, stopped_early);
+  std::printf("eigen tolerance 1e-3 eta: %d of %d decisions unchanged\n", loose_same, loose_total);
+  EXPECT_GE(loose_same, loose_total * 98 / 100);
+  EXPECT_GT(same, total / 5);
+  EXPECT_GT(stopped_early, capped / 4);  // the cap is what makes adaptive fast at m = 4
 }
 
 }  // namespace

@@ -54,6 +54,16 @@ struct ModelSelectionOptions {
   /// A K-return fit is accepted if its residual ‖b_{1..m} − model‖² ≤ (σ²/2)(ν + fit_sigmas·√(2ν)),
   /// ν = 2(m − K) degrees of freedom (χ²_ν mean + fit_sigmas standard deviations).
   T fit_sigmas = T(4);
+  /// Return cap K_max (adaptive's BatchParams::adaptive_max_sparse_returns): 0 = m, no cap.
+  /// With 1 ≤ K_max < m only fits of order ≤ K_max are tested, and a pixel whose candidate
+  /// order is provably above K_max is decided `diffuse` with beyond_max_returns = true as soon as
+  /// the eigen bracket proves it, without converging λ_min (docs/core-methods.md, "Model
+  /// selection with a return cap"). Every other decision is the uncapped one.
+  int max_returns = 0;
+  /// λ_min is bracketed to eigen_tolerance·η instead of min_eigen's float floor (0). Every test
+  /// here compares against η, so 1e-3 (adaptive's choice) moves a decision only when a number
+  /// lies within 1e-3·η of its threshold; the fits then start from that bracket's lower end.
+  T eigen_tolerance = 0;
 };
 
 template <class T>
@@ -69,9 +79,14 @@ struct ModelDecision {
   std::array<T, kMaxSize> section_excess{};
   int candidate_order = 0;  ///< smallest k ≥ 1 with ρ_k ≤ η
   int tested_order = 0;     ///< last order whose fit was tested (0: none)
-  T fit_residual2 = 0;      ///< ‖b_{1..m} − Σ w s‖² of the tested fit
-  T fit_threshold2 = 0;     ///< its acceptance threshold
-  T uniform = 0;            ///< uniform part of the accepted sparse fit (b0 − Σ w), else λ_min
+  /// max_returns cut the decision short: no k ≤ K_max has ρ_k ≤ η (the bracket proves it), so
+  /// no fit was tested. lambda_min / kernel_shift / section_excess are then the bracket's at the
+  /// stop (λ_min within [kernel_shift, kernel_shift + 2(lambda_min − kernel_shift)]), not
+  /// converged.
+  bool beyond_max_returns = false;
+  T fit_residual2 = 0;   ///< ‖b_{1..m} − Σ w s‖² of the tested fit
+  T fit_threshold2 = 0;  ///< its acceptance threshold
+  T uniform = 0;         ///< uniform part of the accepted sparse fit (b0 − Σ w), else λ_min
   /// PD shift of the eigen solve (MinEigen::lower): with lambda_min it lets a caller run
   /// pisarenko_fit(b, lambda_min, kernel_shift, returns) without a second eigen solve.
   T kernel_shift = 0;
