@@ -26,6 +26,7 @@
 
 #include "tofpipe/msgs/limits.hpp"
 #include "tofpipe/sim/sensor_model.hpp"
+#include "tofpipe/sim/yaml_value_text.hpp"
 
 namespace tofpipe::sim {
 namespace {
@@ -41,19 +42,6 @@ std::string format_number(double value) {
   out.precision(12);
   out << value;
   return out.str();
-}
-
-std::string quote_value(std::string_view text) {
-  std::string out = "\"";
-  for (char c : text.substr(0, 80)) {
-    // Garbage input must not put control bytes into an error message.
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-      out += '?';
-    else
-      out += c;
-  }
-  if (text.size() > 80) out += "...";
-  return out + "\"";
 }
 
 std::string join(const std::vector<std::string>& items) {
@@ -72,21 +60,6 @@ std::string join(const std::vector<std::string>& items) {
   message += problem;
   if (!value.empty()) message += " (value: " + value + ")";
   throw SceneError(message);
-}
-
-std::string describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      return quote_value(node.Scalar());
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a mapping";
-    case YAML::NodeType::Null:
-      return "empty";
-    default:
-      return "undefined";
-  }
 }
 
 /// Levenshtein distance, for "did you mean" on misspelt keys.
@@ -171,11 +144,11 @@ class MapReader {
       : context_(context), node_(node), path_(std::move(path)), known_(std::move(known)) {
     if (!node_.IsMap())
       fail(context_.source, path_.empty() ? "(top level)" : path_, "expected a mapping",
-           describe(node_));
+           describe_yaml_value(node_));
     std::set<std::string> seen;
     for (const auto& entry : node_) {
       if (!entry.first.IsScalar())
-        fail(context_.source, path_, "keys must be plain names", describe(entry.first));
+        fail(context_.source, path_, "keys must be plain names", describe_yaml_value(entry.first));
       const std::string key = entry.first.Scalar();
       if (std::find(known_.begin(), known_.end(), key) == known_.end())
         fail(context_.source, child(key),
@@ -238,7 +211,8 @@ class MapReader {
   }
 
   std::string scalar(const YAML::Node& value, const std::string& path) const {
-    if (!value.IsScalar()) fail(context_.source, path, "expected a single value", describe(value));
+    if (!value.IsScalar())
+      fail(context_.source, path, "expected a single value", describe_yaml_value(value));
     return value.Scalar();
   }
 
@@ -272,7 +246,8 @@ class MapReader {
 
   glm::dvec3 parse_vec3(const YAML::Node& value, const std::string& path) const {
     if (!value.IsSequence() || value.size() != 3)
-      fail(context_.source, path, "expected a list of three numbers [x, y, z]", describe(value));
+      fail(context_.source, path, "expected a list of three numbers [x, y, z]",
+           describe_yaml_value(value));
     glm::dvec3 out;
     for (std::size_t i = 0; i < 3; ++i)
       out[static_cast<glm::length_t>(i)] =
@@ -292,7 +267,7 @@ template <typename Visit>
 void for_each_item(const Context& context, const YAML::Node& list, const std::string& path,
                    Visit&& visit) {
   if (!list || list.IsNull()) return;
-  if (!list.IsSequence()) fail(context.source, path, "expected a list", describe(list));
+  if (!list.IsSequence()) fail(context.source, path, "expected a list", describe_yaml_value(list));
   for (std::size_t i = 0; i < list.size(); ++i)
     visit(list[i], path + "[" + std::to_string(i) + "]", i);
 }
@@ -333,7 +308,8 @@ Pose parse_pose(const Context& context, const YAML::Node& node, const std::strin
     const YAML::Node q = map.node("orientation_xyzw");
     const std::string qpath = map.child("orientation_xyzw");
     if (!q.IsSequence() || q.size() != 4)
-      fail(context.source, qpath, "expected a list of four numbers [x, y, z, w]", describe(q));
+      fail(context.source, qpath, "expected a list of four numbers [x, y, z, w]",
+           describe_yaml_value(q));
     double v[4];
     for (std::size_t i = 0; i < 4; ++i)
       v[i] = map.parse_number(q[i], qpath + "[" + std::to_string(i) + "]");

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "tofpipe/msgs/limits.hpp"
+#include "tofpipe/sim/yaml_value_text.hpp"
 
 namespace tofpipe::bench {
 namespace fs = std::filesystem;
@@ -39,21 +40,6 @@ std::vector<double> Suite::base_frequencies(const SuiteRun& run, std::uint32_t m
 
 namespace {
 
-std::string describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a mapping";
-    case YAML::NodeType::Null:
-      return "empty";
-    default:
-      return "undefined";
-  }
-}
-
 std::string join(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
@@ -75,7 +61,8 @@ class Reader {
 
   [[noreturn]] void fail(const std::string& field, const std::string& problem,
                          const YAML::Node& value) const {
-    throw SuiteError(file_ + ": " + field + ": " + problem + " (value: " + describe(value) + ")");
+    throw SuiteError(file_ + ": " + field + ": " + problem +
+                     " (value: " + sim::describe_yaml_value(value) + ")");
   }
   [[noreturn]] void fail(const std::string& field, const std::string& problem) const {
     throw SuiteError(file_ + ": " + field + ": " + problem);

@@ -77,7 +77,18 @@ TEST(SuiteLoader, UnknownMethodNamesValue) {
   replace(text, "methods: [naive, mese]", "methods: [naive, music]");
   const std::string e = error_of("method", text);
   EXPECT_NE(e.find("runs[0].methods[1]"), std::string::npos) << e;
-  EXPECT_NE(e.find("'music'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"music\""), std::string::npos) << e;
+}
+
+// Values are shown as the scene loader shows them (sim/yaml_value_text.hpp): double-quoted, a
+// long one cut after 80 bytes.
+TEST(SuiteLoader, LongValueIsCutInTheMessage) {
+  std::string text = kValid;
+  const std::string name(200, 'x');
+  replace(text, "methods: [naive, mese]", "methods: [naive, " + name + "]");
+  const std::string e = error_of("long_method", text);
+  EXPECT_NE(e.find("(value: \"" + std::string(80, 'x') + "...\")"), std::string::npos) << e;
+  EXPECT_EQ(e.find(name), std::string::npos) << e;
 }
 
 TEST(SuiteLoader, OrderOutOfRange) {
@@ -85,7 +96,7 @@ TEST(SuiteLoader, OrderOutOfRange) {
   replace(text, "m: [3, 4], snr", "m: [3, 9], snr");
   const std::string e = error_of("order", text);
   EXPECT_NE(e.find("runs[0].m[1]"), std::string::npos) << e;
-  EXPECT_NE(e.find("'9'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"9\""), std::string::npos) << e;
 }
 
 TEST(SuiteLoader, MissingFrequencyForOrder) {
@@ -101,13 +112,13 @@ TEST(SuiteLoader, BadSnrAndKindAndPath) {
   replace(snr, "snr: [scene, 30]", "snr: [scene, loud]");
   std::string e = error_of("snr", snr);
   EXPECT_NE(e.find("runs[0].snr[1]"), std::string::npos) << e;
-  EXPECT_NE(e.find("'loud'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"loud\""), std::string::npos) << e;
 
   std::string kind = kValid;
   replace(kind, "kind: sparse", "kind: foggy");
   e = error_of("kind", kind);
   EXPECT_NE(e.find("scenes[0].kind"), std::string::npos) << e;
-  EXPECT_NE(e.find("'foggy'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"foggy\""), std::string::npos) << e;
 
   std::string path = kValid;
   replace(path, "sim/scenes/fig11a_sparse.yaml", "sim/scenes/nope.yaml");
@@ -121,13 +132,13 @@ TEST(SuiteLoader, UnknownSceneInRunAndMap) {
   replace(run, "scenes: [fig11a_sparse], methods", "scenes: [fig12], methods");
   std::string e = error_of("run_scene", run);
   EXPECT_NE(e.find("runs[0].scenes[0]"), std::string::npos) << e;
-  EXPECT_NE(e.find("'fig12'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"fig12\""), std::string::npos) << e;
 
   std::string map = kValid;
   replace(map, "{scene: fig11a_sparse, m: 4}", "{scene: fig11a_sparse, m: zero}");
   e = error_of("map", map);
   EXPECT_NE(e.find("maps[0].m"), std::string::npos) << e;
-  EXPECT_NE(e.find("'zero'"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"zero\""), std::string::npos) << e;
 }
 
 TEST(SuiteLoader, NotYamlAndMissingFile) {
