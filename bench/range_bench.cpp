@@ -53,9 +53,11 @@ std::unique_ptr<tofpipe::msgs::MomentFrame> make_frame(std::uint32_t m) {
       bf[j] = {float(b[j].real() + (j ? noise(rng) : 0.0)),
                j == 0 ? 0.0f : float(b[j].imag() + noise(rng))};
     // The calibration node's fast_bias proves λ_min ≥ (1 + 1e-4)·ε·b₀ of what it hands on;
-    // core::bias stops within its eigen tolerance of ε·b₀ (either side), so bias to 1 % above.
+    // core::bias<float> lands λ_min up to ≈ 1 % below its target (measured: 0.990–1.000·ε at a
+    // 1.01·ε target, i.e. 9–13 % of the pixels under the range stage's acceptance, which then
+    // biases them again), so bias to 5 % above: every pixel is accepted, as from the node.
     tofpipe::core::bias<float>(std::span<tofpipe::core::Complex<float>>(bf.data(), m + 1),
-                               4e-3f * 1.01f, tofpipe::core::BiasMode::raise_b0);
+                               4e-3f * 1.05f, tofpipe::core::BiasMode::raise_b0);
     for (std::uint32_t j = 0; j <= m; ++j) {
       frame->moments_re[j * n + p] = bf[j].real();
       frame->moments_im[j * n + p] = bf[j].imag();

@@ -765,7 +765,8 @@ void BatchSolver::confidence_tile(const std::array<std::span<const float>, kMaxS
                                   std::span<PixelResult> results) const noexcept {
   // confidence_at for the pixels of a tile that want it (finish's rule), 16 per SIMD pass
   // (smoothed_confidence_batch); pixels whose moments are not biased yet (λ_min < (1 −
-  // kBiasAcceptance)·ε·b₀) take the scalar confidence_at, which biases first.
+  // kBiasAcceptance)·ε·b₀) are biased inside that pass (ConfidenceBiasing: bias_batch, 16 per
+  // pass), with confidence_at's result, so no pixel falls back to the scalar path.
   if (!params_.compute_confidence) return;
   constexpr std::size_t kTile = kMeseTilePixels;
   const int size = params_.m + 1;
@@ -793,15 +794,11 @@ void BatchSolver::confidence_tile(const std::array<std::span<const float>, kMaxS
     sre[j] = std::span<const float>(gre[j].data(), k);
     sim[j] = std::span<const float>(gim[j].data(), k);
   }
-  smoothed_confidence_batch(params_.m, sre, sim, std::span<const float>(phase.data(), k),
-                            params_.confidence_poisson_r, bias_acceptance_shift(),
-                            std::span<float>(confidence.data(), k),
-                            std::span<std::uint8_t>(not_proven.data(), k));
-  for (std::size_t q = 0; q < k; ++q) {
-    const std::size_t i = index[q];
-    results[i].confidence =
-        not_proven[q] ? confidence_at(gather_pixel(re, im, size, i, b), phase[q]) : confidence[q];
-  }
+  smoothed_confidence_batch(
+      params_.m, sre, sim, std::span<const float>(phase.data(), k), params_.confidence_poisson_r,
+      bias_acceptance_shift(), ConfidenceBiasing{params_.relative_bias, params_.bias_mode},
+      std::span<float>(confidence.data(), k), std::span<std::uint8_t>(not_proven.data(), k));
+  for (std::size_t q = 0; q < k; ++q) results[index[q]].confidence = confidence[q];
 }
 
 bool BatchSolver::wants_confidence(const PixelResult& result) const noexcept {
