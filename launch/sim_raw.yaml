@@ -14,6 +14,7 @@ args:
   frames: {default: 0, description: "stop after this many frames (0: until stopped)"}
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic to follow"}
   threads: {default: 2, description: "frames filled in parallel (one Simulator each)"}
+  sim_nice: {default: 10, description: "nice value of the frame workers: the camera stand-in yields the cores to the pipeline (0: normal priority)"}
   # The capture plan of the launch file (replaces the scene camera's capture: block; 0 / -1 / ""
   # keep the scene's value). A CapturePlan on plan_topic overrides it while running.
   base_frequency_hz: {default: 0, description: "base frequency f [Hz] (0 = the scene's)"}
@@ -35,6 +36,7 @@ nodes:
       frames: $(arg frames)
       plan_topic: $(arg plan_topic)
       threads: $(arg threads)
+      worker_nice: $(arg sim_nice)
       base_frequency_hz: $(arg base_frequency_hz)
       order: $(arg order)
       exposure_s: $(arg exposure_s)

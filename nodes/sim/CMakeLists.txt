@@ -3,3 +3,4 @@
 tofpipe_node(sim SOURCES main.cpp LIBS tofpipe::sim tofpipe::transport)
 # Default scene paths resolve against the source tree when not found from the working directory.
 target_compile_definitions(tofpipe_node_sim PRIVATE TOFPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+tofpipe_test(frame_workers_test frame_workers_test.cpp)

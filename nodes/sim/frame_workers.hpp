@@ -5,11 +5,19 @@
 // two cores a frame may take up to 2 frame periods to fill, which is what lets the corner scene
 // (≈ 40 ms per frame on one core) run at 30 fps.
 //
+// Priority: the workers may run at a lower priority (a nice value, per thread on Linux): the sim
+// stands in for a camera, which costs the host no CPU, so its rendering should yield the cores to
+// calibration and range instead of delaying their frames (p99 latency). Frames are stamped at
+// publish by the main thread, which keeps its priority, so the render time is not latency.
+//
 // Protocol (all under one mutex): the main thread assign()s a job to an idle worker, later
 // wait()s for it to be done, reads/publishes the messages, and assigns the next job. A worker
 // touches its Simulator only inside a job, so the main thread may call that Simulator (set_plan,
 // stamp) whenever the worker is idle or done.
 #pragma once
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <condition_variable>
 #include <cstdint>
@@ -24,7 +32,8 @@ namespace tofpipe::nodes {
 
 class FrameWorkers {
  public:
-  explicit FrameWorkers(std::size_t count) : slots_(count) {
+  /// `nice` (0..19) is added to each worker thread's priority; 0 leaves it as it is.
+  explicit FrameWorkers(std::size_t count, int nice = 0) : slots_(count), nice_(nice) {
     for (std::size_t w = 0; w < count; ++w) {
       threads_.emplace_back([this, w] { loop(w); });
     }
@@ -73,6 +82,10 @@ class FrameWorkers {
   };
 
   void loop(std::size_t w) {
+    // Linux: a nice value belongs to the thread (its tid), not to the process. Lowering one's
+    // own priority needs no privilege; should it fail anyway, the worker just runs at normal
+    // priority (the frames are the same).
+    if (nice_ != 0) (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice_);
     while (true) {
       std::function<void()> job;
       {
@@ -103,6 +116,7 @@ class FrameWorkers {
   std::condition_variable wake_;
   std::condition_variable done_;
   bool stop_ = false;
+  int nice_ = 0;
 };
 
 }  // namespace tofpipe::nodes
