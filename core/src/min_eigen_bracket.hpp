@@ -2,7 +2,7 @@
 // points, Illinois secant on the prediction error of the failing order, bisection safeguard),
 // with a caller's early stop. Private to core/src: toeplitz.cpp's min_eigen runs it to the
 // rounding floor; model selection (model_selection.cpp) stops it as soon as the bracket settles
-// the only question it asks (docs/core-methods.md, "Model selection with a return cap").
+// the only question it asks (docs/conventions.md §7, "Model selection with a return cap").
 #pragma once
 
 #include <algorithm>

@@ -57,7 +57,7 @@ struct ModelSelectionOptions {
   /// Return cap K_max (adaptive's BatchParams::adaptive_max_sparse_returns): 0 = m, no cap.
   /// With 1 ≤ K_max < m only fits of order ≤ K_max are tested, and a pixel whose candidate
   /// order is provably above K_max is decided `diffuse` with beyond_max_returns = true as soon as
-  /// the eigen bracket proves it, without converging λ_min (docs/core-methods.md, "Model
+  /// the eigen bracket proves it, without converging λ_min (docs/conventions.md §7, "Model
   /// selection with a return cap"). Every other decision is the uncapped one.
   int max_returns = 0;
   /// λ_min is bracketed to eigen_tolerance·η instead of min_eigen's float floor (0). Every test
