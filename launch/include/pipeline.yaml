@@ -44,6 +44,7 @@ nodes:
       every_n: $(arg every_n)
       formats: $(arg formats)
     restart: on-failure
+    nice: 10  # a sink off the latency path: its encoder bursts yield the cores to the stages
   - name: monitor
     type: monitor
     params:

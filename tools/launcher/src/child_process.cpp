@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,7 +17,8 @@
 namespace tofpipe::launcher {
 
 ChildProcess spawn_child(const std::vector<std::string>& argv,
-                         const std::map<std::string, std::string, std::less<>>& extra_env) {
+                         const std::map<std::string, std::string, std::less<>>& extra_env,
+                         int nice) {
   if (argv.empty()) throw std::runtime_error("spawn_child: empty argv");
   int out_pipe[2];
   int err_pipe[2];
@@ -74,6 +76,8 @@ ChildProcess spawn_child(const std::vector<std::string>& argv,
     ::dup2(err_pipe[1], STDERR_FILENO);
     const int devnull = ::open("/dev/null", O_RDONLY);
     if (devnull >= 0) ::dup2(devnull, STDIN_FILENO);
+    // Lowering one's own priority needs no privilege; every thread the node starts inherits it.
+    if (nice != 0) (void)::setpriority(PRIO_PROCESS, 0, nice);
     ::execve(args[0], args.data(), env.data());
     const char msg[] = "exec failed\n";
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, msg, sizeof msg - 1);

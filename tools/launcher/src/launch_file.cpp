@@ -179,7 +179,7 @@ int parse_int_field(const FileScope& scope, const YAML::Node& node, std::string_
 NodeSpec parse_node(const FileScope& scope, const YAML::Node& entry) {
   if (!entry.IsMap()) fail(scope, entry, "each entry of 'nodes' must be a map with name and type");
   require_keys(scope, entry, "a node",
-               {"name", "type", "params", "remap", "restart", "max_restarts", "env"});
+               {"name", "type", "params", "remap", "restart", "max_restarts", "nice", "env"});
   NodeSpec spec;
   spec.origin = origin_of(scope, entry);
   if (!entry["type"]) fail(scope, entry, "node has no 'type' (the X of tofpipe_node_X)");
@@ -250,6 +250,8 @@ NodeSpec parse_node(const FileScope& scope, const YAML::Node& entry) {
   if (const YAML::Node max = entry["max_restarts"]) {
     spec.max_restarts = parse_int_field(scope, max, "max_restarts", 0, 1000);
   }
+  if (const YAML::Node nice = entry["nice"])
+    spec.nice = parse_int_field(scope, nice, "nice", 0, 19);
   return spec;
 }
 

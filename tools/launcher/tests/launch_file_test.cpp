@@ -56,6 +56,7 @@ nodes:
     remap: {moments: /demo/moments}
     restart: always
     max_restarts: 3
+    nice: 10
   - type: test_listener
     env: {TOFPIPE_LOG_LEVEL: debug}
 )");
@@ -71,7 +72,9 @@ nodes:
   EXPECT_EQ(talker.remap.at("moments"), "/demo/moments");
   EXPECT_EQ(talker.restart, RestartPolicy::always);
   EXPECT_EQ(talker.max_restarts, 3);
+  EXPECT_EQ(talker.nice, 10);
   const NodeSpec& listener = d.nodes[1];
+  EXPECT_EQ(listener.nice, 0);                // default: the launcher's own priority
   EXPECT_EQ(listener.name, "test_listener");  // the name defaults to the type
   EXPECT_EQ(listener.restart, RestartPolicy::on_failure);
   EXPECT_EQ(listener.env.at("TOFPIPE_LOG_LEVEL"), "debug");
@@ -106,6 +109,8 @@ TEST_F(LaunchFileTest, BadFieldValuesNameTheField) {
                   "r.yaml:3:14: node 'a': restart 'sometimes' must be never, on-failure or always");
   EXPECT_CONTAINS(error_of(write("m.yaml", "nodes:\n  - type: a\n    max_restarts: lots\n")),
                   "m.yaml:3:19: 'max_restarts' = 'lots' must be an integer");
+  EXPECT_CONTAINS(error_of(write("p.yaml", "nodes:\n  - type: a\n    nice: 25\n")),
+                  "p.yaml:3:11: 'nice' = '25'");
   EXPECT_CONTAINS(error_of(write("t.yaml", "nodes:\n  - name: a\n")),
                   "t.yaml:2:5: node has no 'type'");
   EXPECT_CONTAINS(error_of(write("n.yaml", "nodes:\n  - type: a\n    name: my-node\n")),

@@ -5,10 +5,13 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +108,18 @@ TEST_F(SupervisorTest, PrefixesEveryLineOfStdoutAndStderrWithTheNodeName) {
   ASSERT_NE(two, std::string::npos) << output_;
   EXPECT_LT(one, two);
   EXPECT_CONTAINS(output_, "[launch] started alpha");
+}
+
+TEST_F(SupervisorTest, ANodesNiceIsAddedToItsPriorityAndOthersKeepTheLaunchers) {
+  // `nice` (coreutils) without arguments prints the niceness it runs at.
+  errno = 0;
+  const int own = ::getpriority(PRIO_PROCESS, 0);
+  ResolvedNode writer = node("writer", "echo niceness=$(nice)", RestartPolicy::never);
+  writer.spec.nice = 7;
+  Supervisor s({writer, node("stage", "echo niceness=$(nice)", RestartPolicy::never)}, fast());
+  EXPECT_EQ(run(s), runtime::kExitOk);
+  EXPECT_CONTAINS(output_, "[writer] niceness=" + std::to_string(std::min(own + 7, 19)) + "\n");
+  EXPECT_CONTAINS(output_, "[stage] niceness=" + std::to_string(own) + "\n");
 }
 
 TEST_F(SupervisorTest, RestartsACrashedNodeWithExponentialBackoffThenGivesUp) {

@@ -18,10 +18,12 @@ struct ChildProcess {
   int stderr_fd = -1;  ///< read end, non-blocking
 };
 
-/// Starts argv[0] (a path) with the extra environment. Throws std::runtime_error with errno text
-/// if pipe/fork fails; an exec failure shows as the child exiting with code 127.
+/// Starts argv[0] (a path) with the extra environment, `nice` (0..19) added to its priority.
+/// Throws std::runtime_error with errno text if pipe/fork fails; an exec failure shows as the
+/// child exiting with code 127.
 ChildProcess spawn_child(const std::vector<std::string>& argv,
-                         const std::map<std::string, std::string, std::less<>>& extra_env);
+                         const std::map<std::string, std::string, std::less<>>& extra_env,
+                         int nice = 0);
 
 /// "exited with code 1", "killed by signal 6 (Aborted)".
 std::string describe_wait_status(int status);

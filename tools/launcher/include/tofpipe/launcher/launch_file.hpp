@@ -14,6 +14,7 @@
 //       remap: {moments: $(arg topic)}
 //       restart: on-failure           # never | on-failure (default) | always
 //       max_restarts: 5               # consecutive rapid failures before giving up
+//       nice: 10                      # lower priority 0..19 (default 0), e.g. file writers
 //       env: {TOFPIPE_LOG_LEVEL: debug}
 //
 // Substitutions (substitution.hpp) apply to every scalar. An included file sees the values its
@@ -43,6 +44,9 @@ struct NodeSpec {
   std::map<std::string, std::string, std::less<>> env;
   RestartPolicy restart = RestartPolicy::on_failure;
   int max_restarts = 5;
+  /// Added to the node's scheduling priority (nice 0..19) before it starts: nodes off the
+  /// latency path (file writers) yield the cores to the pipeline stages.
+  int nice = 0;
 };
 
 struct LaunchDescription {
