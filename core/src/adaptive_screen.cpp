@@ -44,7 +44,7 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
     std::uint8_t decided = 0;
     const MeseModel<float>& model = models[p];
     const float b0 = re[0][p];
-    if (model.status == PixelStatus::ok && model.q[0].real() > 0.0f && b0 > 0.0f) {
+    if (model.status == PixelStatus::ok && model.p[0].real() > 0.0f && b0 > 0.0f) {
       float scale = b0;
       for (int j = 1; j <= m; ++j) scale += 2.0f * std::hypot(re[j][p], im[j][p]);
       // select_model's σ (its floor for noise-free callers) and no-signal test, with margin.
@@ -67,9 +67,11 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
         }
         // U: the Rayleigh quotient of B at q = B⁻¹e₀, q*Bq / q*q = q₀ / ‖q‖² ≥ λ_min(B)
         // (≤ E_m = 1/q₀, the prediction error, since q₀² ≤ ‖q‖²).
-        float q_norm2 = 0;
-        for (int k = 0; k <= m; ++k) q_norm2 += std::norm(model.q[k]);
-        const float upper = model.q[0].real() / q_norm2;
+        // Written with the MESE's dimensionless p = b₀q (q₀/‖q‖² = b₀p₀/‖p‖²): ‖q‖² of a
+        // ×1e30 pixel underflows in float, ‖p‖² does not.
+        float p_norm2 = 0;
+        for (int k = 0; k <= m; ++k) p_norm2 += std::norm(model.p[k]);
+        const float upper = b0 * (model.p[0].real() / p_norm2);
         // Margin: 1e-3 relative on the bound, 1e-5·scale for the float rounding of L, U and of
         // select_model's own residual (≈ 100 ε relative to ‖B‖ ≤ scale).
         const float needed = 1.001f * gap_per_sigma * sigma + 1e-5f * scale;

@@ -21,7 +21,8 @@
 //   L = b₀ − |b₁| (n = 2, exact), else 1 / tr(B_n⁻¹) = 1 / Σ_{k<n} ‖a_k‖² / E_k (Levinson: B_n⁻¹ =
 //       Σ_k a_k a_k* / E_k, and λ_min ≥ 1 / Σ 1/λ_i);
 //   U = q₀ / ‖q‖², the Rayleigh quotient of B at the MESE's own q = B⁻¹e₀ (q*Bq = q₀), so
-//       λ_min(B) ≤ U ≤ E_m = 1/q₀.
+//       λ_min(B) ≤ U ≤ E_m = 1/q₀ (evaluated as b₀p₀/‖p‖² with the MESE's p = b₀q: no float
+//       underflow).
 // K_max = 1 (the default at m = 3) has a second, usually sharper test on the residual itself:
 // for one Dirac, min_{w ≥ 0, φ} Σ_j |b_j − w e^{ijφ}|² = Σ|b_j|² − max_φ (Re P(φ))² / m with
 // P(φ) = Σ_j b_j e^{−ijφ}, and |P| ≤ Σ_j |b_j|, so Σ|b_j|² − (Σ_j |b_j|)² / m > τ_max rules out
