@@ -23,6 +23,17 @@ namespace {
 constexpr std::array<std::string_view, 6> kMethodNames = {"naive", "two_frequency", "two_dirac",
                                                           "mese",  "pisarenko",     "adaptive"};
 
+/// λ_min(B) ≥ ε·b₀ from the MESE model alone (O(m)): x*Bx = ∫h |Σ conj(x_j) e^{ijφ}|² ≥
+/// 2π·min h·‖x‖² and min h ≥ (q₀/2π)/(Σ|q_k|)², so λ_min ≥ q₀/(Σ|q_k|)². Written with the
+/// dimensionless p = b₀q (p₀ ≥ (ε_rel + 1e-4)(Σ|p_k|)²): (Σ|q_k|)² underflows in float for b₀
+/// above ≈ 1e19 and would prove anything. 1e-4 covers the float rounding of the model (Theorem 1
+/// holds to ~1e-6 relative).
+bool mese_bound_proves_bias(const MeseModel<float>& model, float relative_bias) noexcept {
+  float p_sum = 0;
+  for (int k = 0; k <= model.m; ++k) p_sum += std::abs(model.p[k]);
+  return model.p[0].real() >= (relative_bias + 1e-4f) * p_sum * p_sum;
+}
+
 [[noreturn]] void fail(const std::string& what) {
   throw std::invalid_argument("BatchSolver::prepare: " + what);
 }
@@ -323,13 +334,9 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   MeseModel<float> model = mese_prepare<float>(work);
   if (params_.apply_bias) {
     const float b0 = work[0].real();
-    const float epsilon = params_.relative_bias * b0;
     bool proven = false;
     if (model.status == PixelStatus::ok) {
-      float q_sum = 0;
-      for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
-      // 1e-4·b₀ covers the float rounding of the model (Theorem 1 holds to ~1e-6 relative).
-      proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
+      proven = mese_bound_proves_bias(model, params_.relative_bias);
       if (!proven)
         proven = levinson_shifted<float>(work, bias_acceptance_shift() * b0).positive_definite;
     }
@@ -504,10 +511,7 @@ void BatchSolver::mese_tile_solve(const std::array<std::span<const float>, kMaxS
     if (params_.apply_bias && !shifted_positive[i]) {
       bool proven = false;
       if (model.status == PixelStatus::ok) {
-        const float epsilon = params_.relative_bias * b0;
-        float q_sum = 0;
-        for (int k = 0; k <= model.m; ++k) q_sum += std::abs(model.q[k]);
-        proven = model.q[0].real() >= (epsilon + 1e-4f * b0) * q_sum * q_sum;
+        proven = mese_bound_proves_bias(model, params_.relative_bias);
       }
       if (!proven) {
         auto& work = bias_pixels[to_bias];
