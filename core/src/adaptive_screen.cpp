@@ -45,14 +45,20 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
     const MeseModel<float>& model = models[p];
     const float b0 = re[0][p];
     if (model.status == PixelStatus::ok && model.p[0].real() > 0.0f && b0 > 0.0f) {
+      // |b_j| as sqrt(re² + im²), not std::hypot (a libm call, ≈ 4 % of the range node at m = 3):
+      // the two differ by an ulp, far inside the margins below, and a square that overflows
+      // makes scale or lower non-finite, which decides nothing (select_model runs).
+      const auto magnitude = [&](int j) {
+        return std::sqrt(re[j][p] * re[j][p] + im[j][p] * im[j][p]);
+      };
       float scale = b0;
-      for (int j = 1; j <= m; ++j) scale += 2.0f * std::hypot(re[j][p], im[j][p]);
+      for (int j = 1; j <= m; ++j) scale += 2.0f * magnitude(j);
       // select_model's σ (its floor for noise-free callers) and no-signal test, with margin.
       const float sigma = std::max(given, 100.0f * eps * scale);
       if (std::isfinite(scale) && b0 > 1.001f * options.no_signal_factor * sigma) {
         float lower = -std::numeric_limits<float>::infinity();
         if (n == 2) {
-          lower = b0 - std::hypot(re[1][p], im[1][p]);
+          lower = b0 - magnitude(1);
         } else {
           std::array<Complex<float>, kMaxSize> b{};
           b[0] = Complex<float>(b0, 0.0f);

@@ -694,28 +694,42 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
       }
       diffuse_index[diffuse] = static_cast<std::uint16_t>(i);
       diffuse_decision_status[diffuse] = decision_status;
-      for (int j = 0; j < size; ++j) {
-        diffuse_re[j][diffuse] = pixel[j].real();
-        diffuse_im[j][diffuse] = pixel[j].imag();
-      }
-      if (reuse_models) {
-        models[diffuse] = models[i];  // diffuse ≤ i: in-place compaction
-        shifted_positive[diffuse] = shifted_positive[i];
-      }
       ++diffuse;
     }
     if (diffuse > 0) {
-      std::array<std::span<const float>, kMaxSize> dre{}, dim{};
-      for (int j = 0; j < size; ++j) {
-        dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
-        dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
-      }
       const std::span<PixelResult> dres(diffuse_results.data(), diffuse);
-      if (reuse_models) {
-        mese_tile_solve(dre, dim, dre, dim, tile_models.first(diffuse),
-                        params_.apply_bias ? tile_shifted.first(diffuse) : tile_shifted, dres);
+      if (diffuse == count) {
+        // Every pixel of the tile is MESE-bound (the common case at m = 3, where the screen
+        // decides 97–100 %): the tile's own spans and models, no compaction copies.
+        if (reuse_models)
+          mese_tile_solve(re, im, re, im, tile_models, tile_shifted, dres);
+        else
+          mese_tile(re, im, dres);
       } else {
-        mese_tile(dre, dim, dres);
+        // Compact the MESE pixels (SoA) and their models; diffuse_index[k] ≥ k, so in place.
+        for (std::size_t k = 0; k < diffuse; ++k) {
+          const std::size_t i = diffuse_index[k];
+          const auto pixel = gather_pixel(re, im, size, i, b);
+          for (int j = 0; j < size; ++j) {
+            diffuse_re[j][k] = pixel[j].real();
+            diffuse_im[j][k] = pixel[j].imag();
+          }
+          if (reuse_models && k != i) {
+            models[k] = models[i];
+            shifted_positive[k] = shifted_positive[i];
+          }
+        }
+        std::array<std::span<const float>, kMaxSize> dre{}, dim{};
+        for (int j = 0; j < size; ++j) {
+          dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
+          dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
+        }
+        if (reuse_models) {
+          mese_tile_solve(dre, dim, dre, dim, tile_models.first(diffuse),
+                          params_.apply_bias ? tile_shifted.first(diffuse) : tile_shifted, dres);
+        } else {
+          mese_tile(dre, dim, dres);
+        }
       }
       ModelDecision<float> decision;
       decision.model = SceneModel::diffuse;
