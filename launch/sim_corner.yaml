@@ -32,6 +32,7 @@ args:
   smoothing_sigma_px: {default: 0.6, description: "calibration: Gaussian smoothing [px]; 0 = off"}
   b0: {default: measured, description: "calibration: b0 measured or estimated"}
   method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
+  adaptive_max_sparse_returns: {default: 0, description: "range, adaptive: sparse fits of more returns go to the MESE (0: max(1, m - 2); 1: MESE-like at m = 4, far faster)"}
   out_dir: {default: $(dirname)/../build-run/output/corner_range, description: "file writer output folder"}
   every_n: {default: 30, description: "file writer: every n-th range frame"}
   formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}

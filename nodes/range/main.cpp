@@ -88,6 +88,10 @@ int run(Node& node) {
   const double noise_sigma = node.declare<double>(
       "noise_sigma", 5.0, "a.u.", 1e-6, 1e6,
       "noise per real component of a calibrated moment (adaptive / two_frequency; docs/range.md)");
+  const auto max_sparse = node.declare<std::int64_t>(
+      "adaptive_max_sparse_returns", 0, "", 0, 8,
+      "adaptive: sparse fits of more returns go to the MESE (0: max(1, m - 2); 1 at m = 4 is "
+      "MESE-like accuracy at ~1/14 of the CPU, docs/range.md)");
   const bool confidence = node.declare_bool("confidence", true, "Karlsson-Georgiou confidence");
   const bool range_interval =
       node.declare_bool("range_interval", false, "range_lower_m / range_upper_m from the bounds");
@@ -98,6 +102,7 @@ int run(Node& node) {
   config.method = *tofpipe::core::method_from_string(method_name);  // choices checked it
   config.threads = std::uint32_t(threads);
   config.max_returns = std::uint32_t(max_returns);
+  config.adaptive_max_sparse_returns = std::uint32_t(max_sparse);
   config.compute_confidence = confidence;
   config.compute_range_interval = range_interval;
   config.solver.noise_sigma = noise_sigma;
