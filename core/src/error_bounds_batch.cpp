@@ -285,21 +285,32 @@ PassOutput confidence_pass(const PassInput<M>& in, float r, float relative_shift
   return {ratio, proven & ok};
 }
 
+/// The tested pass over `count` SoA pixels, kLanes at a time: per_lane(pixel, in, out, lane)
+/// for every pixel, with the group's input and output.
+template <int M, class PerLane>
+void tested_pass(const std::array<std::span<const float>, kMaxSize>& re,
+                 const std::array<std::span<const float>, kMaxSize>& im,
+                 std::span<const float> phase, float r, float relative_shift, std::size_t count,
+                 PerLane&& per_lane) noexcept {
+  PassInput<M> in;
+  for (std::size_t first = 0; first < count; first += kLanes) {
+    const int lanes = int(std::min<std::size_t>(kLanes, count - first));
+    load_soa<M>(re, im, phase, first, lanes, in);
+    const PassOutput out = confidence_pass<M>(in, r, relative_shift, true);
+    for (int l = 0; l < lanes; ++l) per_lane(first + l, in, out, l);
+  }
+}
+
 template <int M>
 void confidence_all(const std::array<std::span<const float>, kMaxSize>& re,
                     const std::array<std::span<const float>, kMaxSize>& im,
                     std::span<const float> phase, float r, float relative_shift,
                     std::span<float> confidence, std::span<std::uint8_t> not_proven) noexcept {
-  PassInput<M> in;
-  for (std::size_t first = 0; first < confidence.size(); first += kLanes) {
-    const int lanes = int(std::min<std::size_t>(kLanes, confidence.size() - first));
-    load_soa<M>(re, im, phase, first, lanes, in);
-    const PassOutput out = confidence_pass<M>(in, r, relative_shift, true);
-    for (int l = 0; l < lanes; ++l) {
-      confidence[first + l] = out.confidence[l];
-      not_proven[first + l] = out.proven[l] == 0;
-    }
-  }
+  tested_pass<M>(re, im, phase, r, relative_shift, confidence.size(),
+                 [&](std::size_t p, const PassInput<M>&, const PassOutput& out, int l) noexcept {
+                   confidence[p] = out.confidence[l];
+                   not_proven[p] = out.proven[l] == 0;
+                 });
 }
 
 /// The biasing overload: as confidence_all, then the pixels that failed the test (with signal)
@@ -329,33 +340,29 @@ void confidence_all_biased(const std::array<std::span<const float>, kMaxSize>& r
     }
     pending = 0;
   };
-  PassInput<M> in;
-  for (std::size_t first = 0; first < confidence.size(); first += kLanes) {
-    const int lanes = int(std::min<std::size_t>(kLanes, confidence.size() - first));
-    load_soa<M>(re, im, phase, first, lanes, in);
-    const PassOutput out = confidence_pass<M>(in, r, relative_shift, true);
-    for (int l = 0; l < lanes; ++l) {
-      const std::size_t p = first + l;
-      confidence[p] = out.confidence[l];
-      // confidence_at biases only pixels with b₀ > 0 (the rest: 0); non-finite ones stay 0.
-      const bool to_bias =
-          out.proven[l] == 0 && in.b[0].re[l] > 0.0f && std::isfinite(in.b[0].re[l]);
-      biased[p] = to_bias;
-      if (!to_bias) continue;
-      bool all_finite = true;
-      for (int j = 0; j <= M; ++j) {
-        pixels[pending][j] = Complex<float>(in.b[j].re[l], in.b[j].im[l]);
-        all_finite = all_finite && std::isfinite(in.b[j].re[l]) && std::isfinite(in.b[j].im[l]);
-      }
-      if (!all_finite) {
-        biased[p] = 0;
-        continue;
-      }
-      pixel_phase[pending] = in.theta[l];
-      index[pending++] = p;
-      if (pending == kBiasChunk) flush();
-    }
-  }
+  tested_pass<M>(re, im, phase, r, relative_shift, confidence.size(),
+                 [&](std::size_t p, const PassInput<M>& in, const PassOutput& out, int l) noexcept {
+                   confidence[p] = out.confidence[l];
+                   // confidence_at biases only pixels with b₀ > 0 (the rest: 0); non-finite ones
+                   // stay 0.
+                   const bool to_bias =
+                       out.proven[l] == 0 && in.b[0].re[l] > 0.0f && std::isfinite(in.b[0].re[l]);
+                   biased[p] = to_bias;
+                   if (!to_bias) return;
+                   bool all_finite = true;
+                   for (int j = 0; j <= M; ++j) {
+                     pixels[pending][j] = Complex<float>(in.b[j].re[l], in.b[j].im[l]);
+                     all_finite =
+                         all_finite && std::isfinite(in.b[j].re[l]) && std::isfinite(in.b[j].im[l]);
+                   }
+                   if (!all_finite) {
+                     biased[p] = 0;
+                     return;
+                   }
+                   pixel_phase[pending] = in.theta[l];
+                   index[pending++] = p;
+                   if (pending == kBiasChunk) flush();
+                 });
   flush();
 }
 

@@ -20,6 +20,23 @@ namespace {
 using testing::Cd;
 using testing::kTau;
 
+/// Pixels b[0..m] as the structure-of-arrays spans smoothed_confidence_batch takes.
+struct SoaPixels {
+  SoaPixels(const std::vector<std::vector<Complex<float>>>& pixels, int m) {
+    for (int j = 0; j <= m; ++j) {
+      for (const auto& b : pixels) {
+        re[j].push_back(b[j].real());
+        im[j].push_back(b[j].imag());
+      }
+      re_spans[j] = re[j];
+      im_spans[j] = im[j];
+    }
+  }
+  SoaPixels(const SoaPixels&) = delete;
+  std::array<std::vector<float>, kMaxSize> re, im;
+  std::array<std::span<const float>, kMaxSize> re_spans{}, im_spans{};
+};
+
 /// Dense two-phase simplex (Bland's rule): max cᵀw s.t. A w = rhs, w ≥ 0. Returns false if
 /// infeasible. Small problems only (test code).
 bool simplex_max(std::vector<std::vector<double>> a, std::vector<double> rhs,
@@ -312,16 +329,9 @@ TEST(SmoothedBounds, ConfidenceBatchMatchesTheScalarPath) {
       pixels.push_back(b);
       phase.push_back(float(kTau * u(rng)));
     }
-    std::array<std::vector<float>, kMaxSize> re, im;
-    std::array<std::span<const float>, kMaxSize> rs{}, is{};
-    for (int j = 0; j <= m; ++j) {
-      for (const auto& b : pixels) {
-        re[j].push_back(b[j].real());
-        im[j].push_back(b[j].imag());
-      }
-      rs[j] = re[j];
-      is[j] = im[j];
-    }
+    const SoaPixels soa(pixels, m);
+    const auto& rs = soa.re_spans;
+    const auto& is = soa.im_spans;
     std::vector<float> confidence(n, -1);
     std::vector<std::uint8_t> not_proven(n, 9);
     ASSERT_TRUE(smoothed_confidence_batch(m, rs, is, phase, r, shift, confidence, not_proven));
@@ -429,16 +439,9 @@ TEST(SmoothedBounds, BiasingConfidenceBatchMatchesConfidenceAt) {
         if (p % 97 == 0) theta = 1e4f;  // beyond lane_sincos's range: libm pass
         phase.push_back(theta);
       }
-      std::array<std::vector<float>, kMaxSize> re, im;
-      std::array<std::span<const float>, kMaxSize> rs{}, is{};
-      for (int j = 0; j <= m; ++j) {
-        for (const auto& b : pixels) {
-          re[j].push_back(b[j].real());
-          im[j].push_back(b[j].imag());
-        }
-        rs[j] = re[j];
-        is[j] = im[j];
-      }
+      const SoaPixels soa(pixels, m);
+      const auto& rs = soa.re_spans;
+      const auto& is = soa.im_spans;
       std::vector<float> confidence(n, -1);
       std::vector<std::uint8_t> biased(n, 9);
       ASSERT_TRUE(smoothed_confidence_batch(m, rs, is, phase, r, shift,
