@@ -94,13 +94,10 @@ tofpipe::sim::SensorSpec scene_sensor(const std::string& scene_param, const std:
   } catch (const std::exception& e) {
     throw ConfigError(std::string("calibration: parameter scene: ") + e.what());
   }
-  const tofpipe::sim::CameraSpec* spec = nullptr;
-  for (const auto& c : scene.cameras)
-    if (c.name == camera) spec = &c;
-  if (spec == nullptr && scene.cameras.size() == 1) spec = &scene.cameras.front();
-  if (spec == nullptr)
+  const auto index = tofpipe::sim::find_camera_or_only(scene, camera);
+  if (!index)
     throw ConfigError("calibration: parameter camera: no camera '" + camera + "' in scene " + path);
-  return spec->sensor;
+  return scene.cameras[*index].sensor;
 }
 
 /// c_j = 1 for every pixel and moment: moments pass uncalibrated (uncalibrated:=true).

@@ -45,12 +45,10 @@ SceneCamera scene_camera(const std::string& scene_param, const std::string& came
   } catch (const std::exception& e) {
     throw ConfigError(std::string("range: parameter scene: ") + e.what());
   }
-  const tofpipe::sim::CameraSpec* spec = nullptr;
-  for (const auto& c : scene.cameras)
-    if (c.name == camera) spec = &c;
-  if (spec == nullptr && scene.cameras.size() == 1) spec = &scene.cameras.front();
-  if (spec == nullptr)
+  const auto index = tofpipe::sim::find_camera_or_only(scene, camera);
+  if (!index)
     throw ConfigError("range: parameter camera: no camera '" + camera + "' in scene " + path);
+  const tofpipe::sim::CameraSpec* spec = &scene.cameras[*index];
   SceneCamera out;
   out.width = spec->width;
   out.height = spec->height;

@@ -34,6 +34,13 @@ std::optional<std::uint32_t> find_camera(const Scene& scene,
   return std::nullopt;
 }
 
+std::optional<std::uint32_t> find_camera_or_only(const Scene& scene,
+                                                 const std::string& name_or_index) noexcept {
+  if (const auto index = find_camera(scene, name_or_index)) return index;
+  if (scene.cameras.size() == 1) return 0u;
+  return std::nullopt;
+}
+
 std::string camera_list(const Scene& scene) {
   std::string names;
   for (std::size_t i = 0; i < scene.cameras.size(); ++i)

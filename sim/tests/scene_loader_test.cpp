@@ -21,6 +21,7 @@
 #include "tofpipe/msgs/ground_truth.hpp"
 #include "tofpipe/msgs/raw_frame.hpp"
 #include "tofpipe/sim/scene_loader.hpp"
+#include "tofpipe/sim/scene_lookup.hpp"
 #include "tofpipe/sim/simulator.hpp"
 
 namespace tofpipe::sim {
@@ -842,6 +843,26 @@ TEST(SceneLoader, MutationFuzzNeverCrashes) {
   EXPECT_THROW(parse_scene(std::string(100000, '['), "deep.yaml"), SceneError);
   EXPECT_THROW(parse_scene(std::string("\0\xff\xfe\x01:", 5), "binary.yaml"), SceneError);
   EXPECT_THROW(parse_scene("cameras: &a [*a]\n", "alias.yaml"), SceneError);
+}
+
+// scene_lookup.hpp: a camera by index or name; the pipeline nodes' fallback to a one-camera
+// scene's only camera whatever the name.
+TEST(SceneLookup, CameraByIndexOrNameAndTheOnlyCameraFallback) {
+  Scene two;
+  two.cameras.resize(2);
+  two.cameras[0].name = "tof0";
+  two.cameras[1].name = "tof1";
+  EXPECT_EQ(find_camera(two, "tof1"), 1u);
+  EXPECT_EQ(find_camera(two, "1"), 1u);
+  EXPECT_EQ(find_camera(two, "2"), std::nullopt);
+  EXPECT_EQ(find_camera_or_only(two, "camera0"), std::nullopt);  // two cameras: no guess
+  EXPECT_EQ(find_camera_or_only(two, "tof1"), 1u);
+  Scene one;
+  one.cameras.resize(1);
+  one.cameras[0].name = "tof0";
+  EXPECT_EQ(find_camera(one, "camera0"), std::nullopt);
+  EXPECT_EQ(find_camera_or_only(one, "camera0"), 0u);
+  EXPECT_EQ(find_camera_or_only(Scene{}, "tof0"), std::nullopt);
 }
 
 }  // namespace

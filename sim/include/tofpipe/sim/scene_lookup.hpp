@@ -20,6 +20,11 @@ std::string resolve_source_path(const std::string& path, const std::string& sour
 std::optional<std::uint32_t> find_camera(const Scene& scene,
                                          const std::string& name_or_index) noexcept;
 
+/// As find_camera, else the scene's only camera when it has exactly one (the pipeline nodes: their
+/// default camera name need not match a one-camera scene's). nullopt when neither.
+std::optional<std::uint32_t> find_camera_or_only(const Scene& scene,
+                                                 const std::string& name_or_index) noexcept;
+
 /// "0 = tof0, 1 = tof1": the scene's cameras, for error messages.
 std::string camera_list(const Scene& scene);
 
