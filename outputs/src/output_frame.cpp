@@ -9,6 +9,7 @@ namespace tofpipe::outputs {
 namespace {
 
 constexpr std::size_t kMaxPixels = msgs::Limits::MAX_PIXELS;
+constexpr std::size_t kMaxReturnValues = std::size_t{msgs::Limits::MAX_RETURNS} * kMaxPixels;
 
 bool size_within_limits(std::uint32_t width, std::uint32_t height) noexcept {
   return width > 0 && height > 0 && width <= msgs::Limits::MAX_WIDTH &&
@@ -24,9 +25,16 @@ float finite_or_zero(float v) noexcept {
 OutputFrame::OutputFrame()
     : range_m(kMaxPixels),
       amplitude(kMaxPixels),
+      direct(kMaxPixels),
+      indirect(kMaxPixels),
       confidence(kMaxPixels),
+      range_lower_m(kMaxPixels),
+      range_upper_m(kMaxPixels),
+      return_count(kMaxPixels),
       status(kMaxPixels),
       usable(kMaxPixels),
+      returns_range_m(kMaxReturnValues),
+      returns_weight(kMaxReturnValues),
       x(kMaxPixels),
       y(kMaxPixels),
       z(kMaxPixels),
@@ -40,16 +48,29 @@ bool OutputFrame::copy_range(const msgs::RangeFrame& frame) noexcept {
   stamp_capture_ns = frame.header.stamp_capture_ns;
   width = frame.width;
   height = frame.height;
+  max_returns = std::min(frame.max_returns, msgs::Limits::MAX_RETURNS);
   const std::size_t n = pixels();
+  const auto count_limit = static_cast<std::uint8_t>(max_returns);
   for (std::size_t i = 0; i < n; ++i) {
     const float r = frame.range_m[i];
     const std::uint8_t s = frame.status[i];
     const bool finite = std::isfinite(r);
     range_m[i] = finite ? r : 0.0F;
     amplitude[i] = finite_or_zero(frame.amplitude[i]);
+    direct[i] = finite_or_zero(frame.direct[i]);
+    indirect[i] = finite_or_zero(frame.indirect[i]);
     confidence[i] = std::clamp(finite_or_zero(frame.confidence[i]), 0.0F, 1.0F);
+    range_lower_m[i] = finite_or_zero(frame.range_lower_m[i]);
+    range_upper_m[i] = finite_or_zero(frame.range_upper_m[i]);
+    return_count[i] = static_cast<float>(std::min(frame.return_count[i], count_limit));
     status[i] = static_cast<float>(s);
     usable[i] = (finite && range_is_usable(s)) ? 1 : 0;
+  }
+  // Only the planes in use: at max_returns = 1 this is one plane each, not MAX_RETURNS.
+  const std::size_t return_values = std::size_t{max_returns} * n;
+  for (std::size_t i = 0; i < return_values; ++i) {
+    returns_range_m[i] = finite_or_zero(frame.returns_range_m[i]);
+    returns_weight[i] = finite_or_zero(frame.returns_weight[i]);
   }
   has_range = true;
   has_cloud = false;
@@ -84,6 +105,7 @@ void OutputFrame::clear() noexcept {
   has_cloud = false;
   width = 0;
   height = 0;
+  max_returns = 0;
   sequence = 0;
   stamp_capture_ns = 0;
 }

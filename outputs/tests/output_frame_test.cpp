@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "test_frames.hpp"
 #include "tofpipe/msgs/limits.hpp"
@@ -35,6 +36,83 @@ TEST(OutputFrame, CopiesTheRangeImagesAndIdentity) {
   EXPECT_EQ(frame.usable[5], 0);  // no_signal: not a measurement
   EXPECT_EQ(frame.usable[6], 1);  // biased: still a measurement (seed 000 Sec. 4.3)
   EXPECT_EQ(frame.usable[7], 1);
+  EXPECT_EQ(frame.max_returns, 1U);
+  EXPECT_FLOAT_EQ(frame.return_range_plane(0)[9], testing::pattern_range(1, 1));
+  EXPECT_FLOAT_EQ(frame.return_weight_plane(0)[3], 103.0F);
+  EXPECT_EQ(frame.return_count[9], 1.0F);
+}
+
+// The receive path may neither throw nor allocate (the buffers are sized in the constructor).
+static_assert(noexcept(std::declval<OutputFrame&>().copy_range(std::declval<msgs::RangeFrame&>())));
+
+TEST(OutputFrame, CopiesEveryPlaneOfTheRangeFrame) {
+  constexpr std::uint32_t kW = 4, kH = 3;
+  constexpr std::size_t kN = kW * kH;
+  const auto range = make_range(kW, kH, 3, 3);
+  range->max_returns = 2;
+  for (std::size_t i = 0; i < kN; ++i) {
+    range->direct[i] = 1.0F + static_cast<float>(i);
+    range->indirect[i] = 0.5F * static_cast<float>(i);
+    range->range_lower_m[i] = 2.0F + static_cast<float>(i);
+    range->range_upper_m[i] = 3.0F + static_cast<float>(i);
+    range->return_count[i] = static_cast<std::uint8_t>(i % 3);
+    for (std::size_t k = 0; k < msgs::Limits::MAX_RETURNS; ++k) {
+      range->returns_range_m[k * kN + i] =
+          10.0F * static_cast<float>(k + 1) + static_cast<float>(i);
+      range->returns_weight[k * kN + i] = -static_cast<float>(k * 100 + i);
+    }
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  range->direct[1] = nan;
+  range->indirect[2] = -std::numeric_limits<float>::infinity();
+  range->range_lower_m[3] = nan;
+  range->range_upper_m[4] = std::numeric_limits<float>::infinity();
+  range->returns_range_m[kN + 5] = nan;  // return 1, pixel 5
+  range->returns_weight[6] = nan;        // return 0, pixel 6
+
+  OutputFrame frame;
+  ASSERT_TRUE(frame.copy_range(*range));
+  EXPECT_EQ(frame.max_returns, 2U);
+  for (std::size_t i = 0; i < kN; ++i) {
+    EXPECT_EQ(frame.direct[i], i == 1 ? 0.0F : 1.0F + static_cast<float>(i)) << i;
+    EXPECT_EQ(frame.indirect[i], i == 2 ? 0.0F : 0.5F * static_cast<float>(i)) << i;
+    EXPECT_EQ(frame.range_lower_m[i], i == 3 ? 0.0F : 2.0F + static_cast<float>(i)) << i;
+    EXPECT_EQ(frame.range_upper_m[i], i == 4 ? 0.0F : 3.0F + static_cast<float>(i)) << i;
+    EXPECT_EQ(frame.return_count[i], static_cast<float>(i % 3)) << i;
+    for (std::uint32_t k = 0; k < 2; ++k) {
+      const float expected_range =
+          k == 1 && i == 5 ? 0.0F : 10.0F * static_cast<float>(k + 1) + static_cast<float>(i);
+      const float expected_weight = k == 0 && i == 6 ? 0.0F : -static_cast<float>(k * 100 + i);
+      EXPECT_EQ(frame.return_range_plane(k)[i], expected_range) << k << " " << i;
+      EXPECT_EQ(frame.return_weight_plane(k)[i], expected_weight) << k << " " << i;
+    }
+  }
+  EXPECT_EQ(frame.return_range_plane(1).size(), kN);
+  // The planes are prefix-packed per return like the RangeFrame: return 1 starts at kN.
+  EXPECT_EQ(frame.return_range_plane(1).data(), frame.returns_range_m.data() + kN);
+}
+
+TEST(OutputFrame, ClampsMaxReturnsAndReturnCountToTheLimits) {
+  const auto range = make_range(4, 2, 1, 1);
+  range->max_returns = msgs::Limits::MAX_RETURNS + 3;
+  range->return_count[0] = 200;  // beyond any plane
+  range->return_count[1] = static_cast<std::uint8_t>(msgs::Limits::MAX_RETURNS);
+  OutputFrame frame;
+  ASSERT_TRUE(frame.copy_range(*range));
+  EXPECT_EQ(frame.max_returns, msgs::Limits::MAX_RETURNS);
+  EXPECT_EQ(frame.return_count[0], static_cast<float>(msgs::Limits::MAX_RETURNS));
+  EXPECT_EQ(frame.return_count[1], static_cast<float>(msgs::Limits::MAX_RETURNS));
+  EXPECT_EQ(frame.return_count[2], 1.0F);
+
+  // return_count never exceeds the planes in use: 3 returns found, 2 planes → 2.
+  range->max_returns = 2;
+  range->return_count[0] = 3;
+  ASSERT_TRUE(frame.copy_range(*range));
+  EXPECT_EQ(frame.max_returns, 2U);
+  EXPECT_EQ(frame.return_count[0], 2.0F);
+
+  frame.clear();
+  EXPECT_EQ(frame.max_returns, 0U);
 }
 
 TEST(OutputFrame, GarbageBecomesFiniteZerosAndClampedConfidence) {

@@ -11,7 +11,9 @@
 
 namespace tofpipe::outputs::testing {
 
-/// range(u, v) = 1 + 0.01·u + 0.001·v [m], amplitude = 100 + u, confidence = 0.5, status ok.
+/// range(u, v) = 1 + 0.01·u + 0.001·v [m], amplitude = 100 + u, confidence = 0.5, status ok;
+/// like the range node at max_returns = 1 without multipath: one return (range, amplitude) in
+/// plane 0, direct = amplitude, indirect 0, range interval off (lower = upper = range).
 inline float pattern_range(std::uint32_t u, std::uint32_t v) {
   return 1.0F + 0.01F * u + 0.001F * v;
 }
@@ -24,12 +26,19 @@ inline std::unique_ptr<msgs::RangeFrame> make_range(std::uint32_t width, std::ui
   frame->header.stamp_capture_ns = stamp_ns;
   frame->width = width;
   frame->height = height;
+  frame->max_returns = 1;
   for (std::uint32_t v = 0; v < height; ++v) {
     for (std::uint32_t u = 0; u < width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * width + u;
       frame->range_m[i] = pattern_range(u, v);
       frame->amplitude[i] = 100.0F + static_cast<float>(u);
+      frame->direct[i] = frame->amplitude[i];
       frame->confidence[i] = 0.5F;
+      frame->range_lower_m[i] = frame->range_m[i];
+      frame->range_upper_m[i] = frame->range_m[i];
+      frame->return_count[i] = 1;
+      frame->returns_range_m[i] = frame->range_m[i];
+      frame->returns_weight[i] = frame->amplitude[i];
       frame->status[i] = 0;
     }
   }

@@ -1,11 +1,13 @@
 // One range frame (and, when it came, its point cloud) copied out of shared memory for the file
 // writer: the images the files are made of, sanitised so that no NaN or infinity reaches a file.
-// Buffers are allocated once for the largest frame (msgs::Limits::MAX_PIXELS); the copies are
-// noexcept and allocation-free (they run on the receive path).
+// Buffers are allocated once for the largest frame (msgs::Limits::MAX_PIXELS, MAX_RETURNS
+// per-return planes: ≈ 27.6 MB per OutputFrame); the copies are noexcept and allocation-free (they
+// run on the receive path) and copy only the max_returns per-return planes in use.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "tofpipe/core/status.hpp"
@@ -31,15 +33,29 @@ struct OutputFrame {
   std::uint64_t stamp_capture_ns = 0;  ///< header.stamp_capture_ns (CLOCK_MONOTONIC) [ns]
   std::uint32_t width = 0;             ///< [px]
   std::uint32_t height = 0;            ///< [px]
+  /// Planes of returns_range_m / returns_weight in use: RangeFrame.max_returns clamped to
+  /// msgs::Limits::MAX_RETURNS (0 when the frame reports no per-return planes).
+  std::uint32_t max_returns = 0;
   bool has_range = false;
   bool has_cloud = false;
 
-  // ---- images, row-major, the first width·height entries in use ----
-  std::vector<float> range_m;        ///< first-return range [m]; non-finite → 0
-  std::vector<float> amplitude;      ///< [a.u.]; non-finite → 0
-  std::vector<float> confidence;     ///< [0, 1]; non-finite → 0, clamped
+  // ---- images, row-major, the first width·height entries in use; non-finite values → 0 ----
+  std::vector<float> range_m;        ///< first-return range [m]
+  std::vector<float> amplitude;      ///< first-return amplitude [a.u.]
+  std::vector<float> direct;         ///< direct (first-return) component [a.u.]
+  std::vector<float> indirect;       ///< indirect (global) component [a.u.]
+  std::vector<float> confidence;     ///< [0, 1], clamped
+  std::vector<float> range_lower_m;  ///< Karlsson-Georgiou lower bound (seed 000 Sec. 5.2) [m]
+  std::vector<float> range_upper_m;  ///< Karlsson-Georgiou upper bound [m]
+  /// Returns found per pixel, as float (EXR has no uint8 channel), clamped to max_returns so it
+  /// never points past the planes the file holds.
+  std::vector<float> return_count;
   std::vector<float> status;         ///< core::PixelStatus as float (EXR has no uint8 channel)
   std::vector<std::uint8_t> usable;  ///< 1 where range_is_usable(status) and the range was finite
+
+  // ---- per return k < max_returns, planar like the RangeFrame: [k·width·height + y·width + x]
+  std::vector<float> returns_range_m;  ///< range of return k [m]
+  std::vector<float> returns_weight;   ///< weight of return k [a.u.]
 
   // ---- organised point cloud (msgs::PointCloud), same size ----
   std::vector<float> x;  ///< right [m]
@@ -50,9 +66,16 @@ struct OutputFrame {
   std::vector<std::uint8_t> valid;  ///< 1: measured point; 0: the point is (0, 0, 0), confidence 0
 
   std::size_t pixels() const noexcept { return static_cast<std::size_t>(width) * height; }
+  /// Return k's range / weight plane (pixels() values); k < msgs::Limits::MAX_RETURNS.
+  std::span<const float> return_range_plane(std::uint32_t k) const noexcept {
+    return {returns_range_m.data() + k * pixels(), pixels()};
+  }
+  std::span<const float> return_weight_plane(std::uint32_t k) const noexcept {
+    return {returns_weight.data() + k * pixels(), pixels()};
+  }
 
-  /// Copies the images of `frame` (sets has_range, clears has_cloud). False, and nothing copied,
-  /// when its size is 0 or beyond msgs::Limits.
+  /// Copies the images of `frame` and its first max_returns per-return planes (sets has_range,
+  /// clears has_cloud). False, and nothing copied, when its size is 0 or beyond msgs::Limits.
   bool copy_range(const msgs::RangeFrame& frame) noexcept;
   /// Copies `cloud` (sets has_cloud). False when its size is 0, beyond msgs::Limits, or — once a
   /// range frame is in — differs from width × height. A point with a non-finite coordinate, or
