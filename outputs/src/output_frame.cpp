@@ -20,6 +20,12 @@ float finite_or_zero(float v) noexcept {
   return std::isfinite(v) ? v : 0.0F;
 }
 
+// One plane per loop so that each loop vectorises: one loop over all the planes did not
+// (0.82-0.97 ms instead of 0.28-0.29 ms CPU per 320 x 240 copy_range, g++ 12 -O3).
+void copy_finite(const float* in, float* out, std::size_t n) noexcept {
+  for (std::size_t i = 0; i < n; ++i) out[i] = finite_or_zero(in[i]);
+}
+
 }  // namespace
 
 OutputFrame::OutputFrame()
@@ -56,22 +62,24 @@ bool OutputFrame::copy_range(const msgs::RangeFrame& frame) noexcept {
     const std::uint8_t s = frame.status[i];
     const bool finite = std::isfinite(r);
     range_m[i] = finite ? r : 0.0F;
-    amplitude[i] = finite_or_zero(frame.amplitude[i]);
-    direct[i] = finite_or_zero(frame.direct[i]);
-    indirect[i] = finite_or_zero(frame.indirect[i]);
-    confidence[i] = std::clamp(finite_or_zero(frame.confidence[i]), 0.0F, 1.0F);
-    range_lower_m[i] = finite_or_zero(frame.range_lower_m[i]);
-    range_upper_m[i] = finite_or_zero(frame.range_upper_m[i]);
-    return_count[i] = static_cast<float>(std::min(frame.return_count[i], count_limit));
     status[i] = static_cast<float>(s);
     usable[i] = (finite && range_is_usable(s)) ? 1 : 0;
   }
+  for (std::size_t i = 0; i < n; ++i) {
+    confidence[i] = std::clamp(finite_or_zero(frame.confidence[i]), 0.0F, 1.0F);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    return_count[i] = static_cast<float>(std::min(frame.return_count[i], count_limit));
+  }
+  copy_finite(frame.amplitude.data(), amplitude.data(), n);
+  copy_finite(frame.direct.data(), direct.data(), n);
+  copy_finite(frame.indirect.data(), indirect.data(), n);
+  copy_finite(frame.range_lower_m.data(), range_lower_m.data(), n);
+  copy_finite(frame.range_upper_m.data(), range_upper_m.data(), n);
   // Only the planes in use: at max_returns = 1 this is one plane each, not MAX_RETURNS.
   const std::size_t return_values = std::size_t{max_returns} * n;
-  for (std::size_t i = 0; i < return_values; ++i) {
-    returns_range_m[i] = finite_or_zero(frame.returns_range_m[i]);
-    returns_weight[i] = finite_or_zero(frame.returns_weight[i]);
-  }
+  copy_finite(frame.returns_range_m.data(), returns_range_m.data(), return_values);
+  copy_finite(frame.returns_weight.data(), returns_weight.data(), return_values);
   has_range = true;
   has_cloud = false;
   return true;
