@@ -94,16 +94,17 @@ bool OutputFrame::copy_cloud(const msgs::PointCloud& cloud) noexcept {
     stamp_capture_ns = cloud.header.stamp_capture_ns;
   }
   const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;
+  // `&` rather than `&&`: no branch per pixel, so the loop vectorises (as in copy_range).
   for (std::size_t i = 0; i < n; ++i) {
-    const bool ok = cloud.valid[i] != 0 && std::isfinite(cloud.x[i]) && std::isfinite(cloud.y[i]) &&
+    const bool ok = (cloud.valid[i] != 0) & std::isfinite(cloud.x[i]) & std::isfinite(cloud.y[i]) &
                     std::isfinite(cloud.z[i]);
     x[i] = ok ? cloud.x[i] : 0.0F;
     y[i] = ok ? cloud.y[i] : 0.0F;
     z[i] = ok ? cloud.z[i] : 0.0F;
-    intensity[i] = finite_or_zero(cloud.intensity[i]);
     cloud_confidence[i] = ok ? std::clamp(finite_or_zero(cloud.confidence[i]), 0.0F, 1.0F) : 0.0F;
     valid[i] = ok ? 1 : 0;
   }
+  copy_finite(cloud.intensity.data(), intensity.data(), n);
   has_cloud = true;
   return true;
 }
