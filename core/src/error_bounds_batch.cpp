@@ -17,6 +17,7 @@
 #include <limits>
 #include <numbers>
 
+#include "lane_sincos.hpp"
 #include "tofpipe/core/error_bounds.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
@@ -130,42 +131,6 @@ Vec lane_sqrt(Vec x) noexcept {
   return x;
 }
 
-/// cos θ and sin θ per lane: Cephes sinf/cosf (reduction by π/4 in three parts, degree-7/8
-/// minimax polynomials; ≈ 1 ulp for |θ| ≤ 8192). Any lane outside that range (or not finite)
-/// sends the whole pass to libm, which this replaces bit-for-bit up to that rounding.
-void lane_sincos(Vec theta, Vec& cos_out, Vec& sin_out) noexcept {
-  const Vec x = theta < 0.0f ? -theta : theta;
-  bool in_range = true;
-  for (int l = 0; l < kLanes; ++l) in_range = in_range && x[l] <= 8192.0f;  // false for NaN
-  if (!in_range) {
-    for (int l = 0; l < kLanes; ++l) {
-      cos_out[l] = std::cos(theta[l]);
-      sin_out[l] = std::sin(theta[l]);
-    }
-    return;
-  }
-  typedef int IVec __attribute__((vector_size(kLanes * sizeof(int))));
-  IVec j = __builtin_convertvector(x * float(4.0 / std::numbers::pi), IVec);
-  j = (j + 1) & ~1;  // the even octant boundary nearest below or at x·4/π + 1
-  const Vec y = __builtin_convertvector(j, Vec);
-  const Vec z =
-      ((x - y * 0.78515625f) - y * 2.4187564849853515625e-4f) - y * 3.77489497744594108e-8f;
-  const Vec zz = z * z;
-  const Vec c =
-      ((2.443315711809948e-5f * zz - 1.388731625493765e-3f) * zz + 4.166664568298827e-2f) * zz *
-          zz -
-      0.5f * zz + 1.0f;
-  const Vec s = ((-1.9515295891e-4f * zz + 8.3321608736e-3f) * zz - 1.6666654611e-1f) * zz * z + z;
-  const IVec quadrant = (j >> 1) & 3;
-  // quadrant 0: (c, s); 1: (−s, c); 2: (−c, −s); 3: (s, −c) as (cos, sin).
-  const Mask swap = (quadrant & 1) != 0;
-  Vec cv = swap ? s : c, sv = swap ? c : s;
-  cv = (quadrant == 1) | (quadrant == 2) ? -cv : cv;
-  sv = quadrant >= 2 ? -sv : sv;
-  sin_out = theta < 0.0f ? -sv : sv;
-  cos_out = cv;
-}
-
 /// T − shift·I = L D L* (T_{ij} = b_{j−i}, conj(b_{i−j}) below the diagonal; L unit lower,
 /// row-major N×N in `l`, strictly lower part written; inv_d = 1/d_j). A lane counts as factored
 /// when every pivot d_j > floor (smoothed_bounds_prepare's test on L_jj² = d_j); failed lanes go
@@ -238,7 +203,7 @@ PassOutput confidence_pass(const PassInput<M>& in, float r, float relative_shift
       ldl<M>(b, zero, zero + 64.0f * std::numeric_limits<float>::epsilon(), ok, l, inv_d);
   // c = r e^{−iθ}; a_j = c^j b₀/2 + Σ_{n<j} c^n conj(b_{j−n}),  v_j = c^j / 2 (smoothed_bounds).
   Vec cos_t, sin_t;
-  lane_sincos(in.theta, cos_t, sin_t);
+  detail::lane_sincos(in.theta, cos_t, sin_t);
   const CVec c{cos_t * r, -sin_t * r};
   std::array<CVec, N> power, a, v;
   power[0] = {zero + 1.0f, zero};
