@@ -9,6 +9,8 @@
 //     no-signal logic and output writes).
 //   * BM_MeseBatchPair/<m>: mese_prepare_batch (with the B − εb₀I test) + mese_range_fast_batch
 //     alone, in tiles of kMeseTilePixels like the solver, on the raw (unbiased) moments, px/s.
+//   * BM_ChristoffelBatch/<m>: christoffel_mass_batch at one phase per pixel (the MESE direct
+//     component, christoffel.hpp), in tiles of kMeseTilePixels like the solver, px/s.
 //   * BM_PisarenkoRangeFast/<m>: pisarenko_range_fast per pixel (AoS moments), px/s.
 //   * BM_FourBucketNaive: raw quads → moment → naive range (the cheapest possible decoder).
 //   * BM_MeseDensity/<m>/<N>: MESE dense density evaluation, samples/s (B's MeseFrameEvaluator).
@@ -29,6 +31,7 @@
 
 #include "tofpipe/core/baselines.hpp"
 #include "tofpipe/core/batch.hpp"
+#include "tofpipe/core/christoffel.hpp"
 #include "tofpipe/core/doppler.hpp"
 #include "tofpipe/core/mese.hpp"
 #include "tofpipe/core/mese_range.hpp"
@@ -206,6 +209,35 @@ void BM_MeseBatchPair(benchmark::State& state) {
   state.counters["px_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsRate);
 }
 
+void BM_ChristoffelBatch(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  constexpr std::size_t kTile = BatchSolver::kMeseTilePixels;
+  const Tile& tile = realistic_tile(m);
+  std::vector<float> phase(kTilePixels), mass(kTile);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> angle(0.0f, 6.28f);
+  for (float& v : phase) v = angle(rng);
+  const std::vector<std::uint8_t> want(kTile, 1);
+  for (auto _ : state) {
+    for (std::size_t start = 0; start < kTilePixels; start += kTile) {
+      std::array<std::span<const float>, kMaxSize> re{}, im{};
+      for (int j = 0; j <= m; ++j) {
+        re[j] = std::span<const float>(tile.re[j]).subspan(start, kTile);
+        im[j] = std::span<const float>(tile.im[j]).subspan(start, kTile);
+      }
+      const std::span<const float> phases[] = {std::span<const float>(phase).subspan(start, kTile)};
+      const std::span<const std::uint8_t> wants[] = {want};
+      const std::span<float> masses[] = {mass};
+      christoffel_mass_batch(m, re, im, phases, wants, masses);
+      benchmark::DoNotOptimize(mass.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  const double pixels = double(state.iterations()) * kTilePixels;
+  state.SetItemsProcessed(static_cast<std::int64_t>(pixels));
+  state.counters["px_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsRate);
+}
+
 void BM_PisarenkoRangeFast(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
   const Tile& tile = realistic_tile(m);
@@ -316,6 +348,7 @@ void register_all() {
         ->Arg(4);
   }
   benchmark::RegisterBenchmark("BM_MeseBatchPair", BM_MeseBatchPair)->Arg(3)->Arg(4)->Arg(8);
+  benchmark::RegisterBenchmark("BM_ChristoffelBatch", BM_ChristoffelBatch)->Arg(3)->Arg(4)->Arg(8);
   benchmark::RegisterBenchmark("BM_PisarenkoRangeFast", BM_PisarenkoRangeFast)
       ->Arg(3)
       ->Arg(4)
