@@ -56,7 +56,6 @@ bool OutputFrame::copy_range(const msgs::RangeFrame& frame) noexcept {
   height = frame.height;
   max_returns = std::min(frame.max_returns, msgs::Limits::MAX_RETURNS);
   const std::size_t n = pixels();
-  const auto count_limit = static_cast<std::uint8_t>(max_returns);
   for (std::size_t i = 0; i < n; ++i) {
     const float r = frame.range_m[i];
     const std::uint8_t s = frame.status[i];
@@ -68,9 +67,9 @@ bool OutputFrame::copy_range(const msgs::RangeFrame& frame) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
     confidence[i] = std::clamp(finite_or_zero(frame.confidence[i]), 0.0F, 1.0F);
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    return_count[i] = static_cast<float>(std::min(frame.return_count[i], count_limit));
-  }
+  // Not capped at max_returns: a method may find more returns than the planes hold (the planes
+  // keep the first ones, docs/range.md), and how many it found is part of the measurement.
+  for (std::size_t i = 0; i < n; ++i) return_count[i] = static_cast<float>(frame.return_count[i]);
   copy_finite(frame.amplitude.data(), amplitude.data(), n);
   copy_finite(frame.direct.data(), direct.data(), n);
   copy_finite(frame.indirect.data(), indirect.data(), n);
@@ -94,17 +93,16 @@ bool OutputFrame::copy_cloud(const msgs::PointCloud& cloud) noexcept {
     stamp_capture_ns = cloud.header.stamp_capture_ns;
   }
   const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;
-  // `&` rather than `&&`: no branch per pixel, so the loop vectorises (as in copy_range).
   for (std::size_t i = 0; i < n; ++i) {
-    const bool ok = (cloud.valid[i] != 0) & std::isfinite(cloud.x[i]) & std::isfinite(cloud.y[i]) &
+    const bool ok = cloud.valid[i] != 0 && std::isfinite(cloud.x[i]) && std::isfinite(cloud.y[i]) &&
                     std::isfinite(cloud.z[i]);
     x[i] = ok ? cloud.x[i] : 0.0F;
     y[i] = ok ? cloud.y[i] : 0.0F;
     z[i] = ok ? cloud.z[i] : 0.0F;
+    intensity[i] = finite_or_zero(cloud.intensity[i]);
     cloud_confidence[i] = ok ? std::clamp(finite_or_zero(cloud.confidence[i]), 0.0F, 1.0F) : 0.0F;
     valid[i] = ok ? 1 : 0;
   }
-  copy_finite(cloud.intensity.data(), intensity.data(), n);
   has_cloud = true;
   return true;
 }

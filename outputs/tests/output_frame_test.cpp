@@ -92,24 +92,22 @@ TEST(OutputFrame, CopiesEveryPlaneOfTheRangeFrame) {
   EXPECT_EQ(frame.return_range_plane(1).data(), frame.returns_range_m.data() + kN);
 }
 
-TEST(OutputFrame, ClampsMaxReturnsAndReturnCountToTheLimits) {
+TEST(OutputFrame, ClampsMaxReturnsButKeepsTheReturnCount) {
   const auto range = make_range(4, 2, 1, 1);
-  range->max_returns = msgs::Limits::MAX_RETURNS + 3;
-  range->return_count[0] = 200;  // beyond any plane
-  range->return_count[1] = static_cast<std::uint8_t>(msgs::Limits::MAX_RETURNS);
+  range->max_returns = msgs::Limits::MAX_RETURNS + 3;  // more planes than a RangeFrame holds
+  range->return_count[0] = 200;
   OutputFrame frame;
   ASSERT_TRUE(frame.copy_range(*range));
   EXPECT_EQ(frame.max_returns, msgs::Limits::MAX_RETURNS);
-  EXPECT_EQ(frame.return_count[0], static_cast<float>(msgs::Limits::MAX_RETURNS));
-  EXPECT_EQ(frame.return_count[1], static_cast<float>(msgs::Limits::MAX_RETURNS));
-  EXPECT_EQ(frame.return_count[2], 1.0F);
+  // return_count is what the method found, not what the planes hold (docs/range.md): kept.
+  EXPECT_EQ(frame.return_count[0], 200.0F);
+  EXPECT_EQ(frame.return_count[1], 1.0F);
 
-  // return_count never exceeds the planes in use: 3 returns found, 2 planes → 2.
   range->max_returns = 2;
-  range->return_count[0] = 3;
+  range->return_count[0] = 3;  // 3 returns found, the first 2 in the planes
   ASSERT_TRUE(frame.copy_range(*range));
   EXPECT_EQ(frame.max_returns, 2U);
-  EXPECT_EQ(frame.return_count[0], 2.0F);
+  EXPECT_EQ(frame.return_count[0], 3.0F);
 
   frame.clear();
   EXPECT_EQ(frame.max_returns, 0U);

@@ -6,7 +6,8 @@
 //   "confidence" [0, 1];
 //   "range_lower", "range_upper" [m] (Karlsson-Georgiou bounds, seed 000 Sec. 5.2; both equal
 //     "range" when the range node's range_interval is off);
-//   "return_count" [1] (returns found per pixel, <= max_returns);
+//   "return_count" [1] (returns found per pixel; may exceed max_returns, the return<k> layers
+//     hold the first max_returns of them);
 //   "status" (core::PixelStatus as float);
 //   for k = 0 .. max_returns - 1 only (the planes in use): "return<k>.range" [m] and
 //     "return<k>.weight" [a.u.] (layer "return<k>", the names of sim's ground-truth EXR).

@@ -47,8 +47,8 @@ struct OutputFrame {
   std::vector<float> confidence;     ///< [0, 1], clamped
   std::vector<float> range_lower_m;  ///< Karlsson-Georgiou lower bound (seed 000 Sec. 5.2) [m]
   std::vector<float> range_upper_m;  ///< Karlsson-Georgiou upper bound [m]
-  /// Returns found per pixel, as float (EXR has no uint8 channel), clamped to max_returns so it
-  /// never points past the planes the file holds.
+  /// Returns found per pixel, as float (EXR has no uint8 channel); may exceed max_returns (the
+  /// return planes hold the first max_returns of them).
   std::vector<float> return_count;
   std::vector<float> status;         ///< core::PixelStatus as float (EXR has no uint8 channel)
   std::vector<std::uint8_t> usable;  ///< 1 where range_is_usable(status) and the range was finite
