@@ -24,7 +24,7 @@ float32[Limits.MAX_PIXELS] indirect                 # indirect (global) componen
 float32[Limits.MAX_PIXELS] confidence               # [0, 1]
 float32[Limits.MAX_PIXELS] range_lower_m            # Karlsson-Georgiou lower bound (Sec. 5.2) [m]
 float32[Limits.MAX_PIXELS] range_upper_m            # Karlsson-Georgiou upper bound [m]
-uint8[Limits.MAX_PIXELS] return_count               # returns found per pixel (<= max_returns)
+uint8[Limits.MAX_PIXELS] return_count               # returns found per pixel (may exceed max_returns: the planes hold the first ones)
 float32[Limits.MAX_RETURNS * Limits.MAX_PIXELS] returns_range_m  # range per return [m]
 float32[Limits.MAX_RETURNS * Limits.MAX_PIXELS] returns_weight   # weight per return [a.u.]
 uint8[Limits.MAX_PIXELS] status                     # core::PixelStatus per pixel

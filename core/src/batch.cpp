@@ -2,6 +2,7 @@
 #include "tofpipe/core/batch.hpp"
 
 #include "tofpipe/core/adaptive_screen.hpp"
+#include "tofpipe/core/christoffel.hpp"
 #include "tofpipe/core/error_bounds.hpp"
 #include "tofpipe/core/mese.hpp"
 #include "tofpipe/core/mese_range.hpp"
@@ -45,6 +46,18 @@ std::string str(double v) {
 // Bounded copy of a float result (the methods already avoid NaN; this is the last guard).
 float finite_or_zero(float v) noexcept {
   return std::isfinite(v) ? v : 0.0f;
+}
+
+/// The last guard of the house rule, nothing non-finite leaves the core (finish(), and the tile
+/// paths, which have no confidence left to compute per pixel).
+void guard_finite(PixelResult& result) noexcept {
+  result.range = finite_or_zero(result.range);
+  result.amplitude = finite_or_zero(result.amplitude);
+  result.direct = finite_or_zero(result.direct);
+  result.indirect = finite_or_zero(result.indirect);
+  result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
+  for (float& v : result.further_range) v = finite_or_zero(v);
+  for (float& v : result.further_weight) v = finite_or_zero(v);
 }
 
 bool all_finite(std::span<const Complex<float>> b) noexcept {
@@ -264,14 +277,7 @@ void BatchSolver::finish(std::span<const Complex<float>> b, PixelResult& result,
                          bool with_confidence) const noexcept {
   if (with_confidence && wants_confidence(result))
     result.confidence = confidence_at(b, result.range / meters_per_radian_);
-  // Last guard of the house rule: nothing non-finite leaves the core.
-  result.range = finite_or_zero(result.range);
-  result.amplitude = finite_or_zero(result.amplitude);
-  result.direct = finite_or_zero(result.direct);
-  result.indirect = finite_or_zero(result.indirect);
-  result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
-  for (float& v : result.further_range) v = finite_or_zero(v);
-  for (float& v : result.further_weight) v = finite_or_zero(v);
+  guard_finite(result);
 }
 
 PixelResult BatchSolver::solve_naive(std::span<const Complex<float>> b) const noexcept {
@@ -346,7 +352,7 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
     }
   }
   // MESE gives a density, not return weights: amplitude is the total light b₀ (after biasing);
-  // direct/indirect are left 0 (use pisarenko or adaptive for the Sec. 5.1 separation).
+  // direct and the further returns' weights are the Christoffel mass there (mese_weights).
   r.amplitude = work[0].real();
   if (model.status != PixelStatus::ok && model.status != PixelStatus::biased) {
     r.status = model.status;
@@ -356,8 +362,31 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   r.status = peak.status;
   if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) return r;
   mese_returns(peak, r);
+  std::array<float, kMaxReturns> mass{};
+  for (int k = 0; k < std::min<int>(r.returns, kMaxReturns); ++k)
+    mass[k] = christoffel_mass<float>(work, mese_return_phase(r, k));
+  mese_weights(mass, r);
   if (biased && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   return r;
+}
+
+float BatchSolver::mese_return_phase(const PixelResult& r, int k) const noexcept {
+  // The phase of plane k back from its range (as the batch path does, so both evaluate μ at the
+  // same phase).
+  return (k == 0 ? r.range : r.further_range[k - 1]) / meters_per_radian_;
+}
+
+void BatchSolver::mese_weights(const std::array<float, kMaxReturns>& mass,
+                               PixelResult& r) const noexcept {
+  // A density has no weight per return; what the moments do fix is the largest mass a return at
+  // a peak can carry (the Christoffel function, christoffel.hpp): the direct return plus the
+  // indirect light within the resolution 2π/(m+1) of it. That is direct (and plane k's weight);
+  // the rest of b₀ is indirect.
+  if (r.returns == 0) return;
+  r.direct = std::clamp(mass[0], 0.0f, r.amplitude);
+  r.indirect = std::max(r.amplitude - r.direct, 0.0f);
+  for (int k = 1; k < std::min<int>(r.returns, kMaxReturns); ++k)
+    r.further_weight[k - 1] = std::clamp(mass[k], 0.0f, r.amplitude);
 }
 
 void BatchSolver::mese_returns(const MeseRange<float>& peak, PixelResult& r) const noexcept {
@@ -407,6 +436,38 @@ void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) 
   for (int k = 1; k < kMaxReturns; ++k) {
     if (!out.returns_range[k].empty()) out.returns_range[k][p] = r.further_range[k - 1];
     if (!out.returns_weight[k].empty()) out.returns_weight[k][p] = r.further_weight[k - 1];
+  }
+}
+
+/// write_output for the pixels start.. of a tile, one output plane at a time: the same values,
+/// but each plane's emptiness is tested once per tile instead of once per pixel, and each loop
+/// is one store stream (per pixel, 15 branches and 15 scattered stores were ≈ 7 % of the MESE
+/// path's time on the acceptance scenes).
+void write_tile_output(const BatchOutputs& out, std::size_t start,
+                       std::span<const PixelResult> results) noexcept {
+  const std::size_t count = results.size();
+  auto plane = [&](const auto& target, auto value) noexcept {
+    if (target.empty()) return;
+    auto* dst = target.data() + start;
+    for (std::size_t i = 0; i < count; ++i) dst[i] = value(results[i]);
+  };
+  plane(out.range, [](const PixelResult& r) noexcept { return r.range; });
+  plane(out.amplitude, [](const PixelResult& r) noexcept { return r.amplitude; });
+  plane(out.direct, [](const PixelResult& r) noexcept { return r.direct; });
+  plane(out.indirect, [](const PixelResult& r) noexcept { return r.indirect; });
+  plane(out.returns, [](const PixelResult& r) noexcept { return r.returns; });
+  plane(out.confidence, [](const PixelResult& r) noexcept { return r.confidence; });
+  plane(out.status,
+        [](const PixelResult& r) noexcept { return static_cast<std::uint8_t>(r.status); });
+  plane(out.returns_range[0],
+        [](const PixelResult& r) noexcept { return r.returns > 0 ? r.range : 0.0f; });
+  plane(out.returns_weight[0],
+        [](const PixelResult& r) noexcept { return r.returns > 0 ? r.direct : 0.0f; });
+  for (int k = 1; k < kMaxReturns; ++k) {
+    plane(out.returns_range[k],
+          [k](const PixelResult& r) noexcept { return r.further_range[k - 1]; });
+    plane(out.returns_weight[k],
+          [k](const PixelResult& r) noexcept { return r.further_weight[k - 1]; });
   }
 }
 
@@ -552,6 +613,50 @@ void BatchSolver::mese_tile_solve(const std::array<std::span<const float>, kMaxS
     mese_returns(peak, r);
     if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   }
+  // (g) as solve_mese: direct and the further weights, the Christoffel mass at each return, on
+  // the moments the MESE saw (the biased ones where (d) biased), 16 pixels per SIMD pass.
+  std::array<std::array<float, kTile>, kMaxReturns> phase_planes;
+  std::array<std::array<float, kTile>, kMaxReturns> mass_planes;
+  std::array<std::array<std::uint8_t, kTile>, kMaxReturns> want_planes;
+  for (std::size_t i = 0; i < count; ++i) {
+    const PixelResult& r = results[i];
+    const bool solved = !skip[i] && r.returns > 0;
+    for (int k = 0; k < kMaxReturns; ++k) {
+      want_planes[k][i] = solved && k < r.returns;
+      phase_planes[k][i] = want_planes[k][i] ? mese_return_phase(r, k) : 0.0f;
+    }
+  }
+  std::array<std::span<const float>, kMaxSize> seen_re = re, seen_im = im;
+  std::array<std::array<float, kTile>, kMaxSize> biased_re, biased_im;
+  if (to_bias > 0) {
+    for (int j = 0; j < size; ++j) {
+      std::copy_n(re[j].data(), count, biased_re[j].data());
+      if (j > 0) std::copy_n(im[j].data(), count, biased_im[j].data());
+      for (std::size_t k = 0; k < to_bias; ++k) {
+        biased_re[j][bias_index[k]] = bias_pixels[k][j].real();
+        if (j > 0) biased_im[j][bias_index[k]] = bias_pixels[k][j].imag();
+      }
+      seen_re[j] = std::span<const float>(biased_re[j].data(), count);
+      seen_im[j] = j > 0 ? std::span<const float>(biased_im[j].data(), count) : im[j];
+    }
+  }
+  for (int j = 0; j < size; ++j) seen_re[j] = seen_re[j].first(count);
+  for (int j = 1; j < size; ++j) seen_im[j] = seen_im[j].first(count);
+  std::array<std::span<const float>, kMaxReturns> phase_spans;
+  std::array<std::span<const std::uint8_t>, kMaxReturns> want_spans;
+  std::array<std::span<float>, kMaxReturns> mass_spans;
+  for (int k = 0; k < kMaxReturns; ++k) {
+    phase_spans[k] = std::span<const float>(phase_planes[k].data(), count);
+    want_spans[k] = std::span<const std::uint8_t>(want_planes[k].data(), count);
+    mass_spans[k] = std::span<float>(mass_planes[k].data(), count);
+  }
+  christoffel_mass_batch(m, seen_re, seen_im, phase_spans, want_spans, mass_spans);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (skip[i]) continue;
+    std::array<float, kMaxReturns> mass;
+    for (int k = 0; k < kMaxReturns; ++k) mass[k] = mass_planes[k][i];
+    mese_weights(mass, results[i]);
+  }
 }
 
 void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
@@ -559,7 +664,6 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
   constexpr std::size_t kTile = kMeseTilePixels;
   const int size = params_.m + 1;
   std::array<PixelResult, kTile> results;
-  std::array<Complex<float>, kMaxSize> b{};
   for (std::size_t start = 0; start < n; start += kTile) {
     const std::size_t count = std::min(kTile, n - start);
     std::array<std::span<const float>, kMaxSize> re{}, im{};
@@ -569,10 +673,8 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
     }
     mese_tile(re, im, std::span<PixelResult>(results.data(), count));
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) {
-      finish(gather_pixel(re, im, size, i, b), results[i], false);
-      write_output(out, start + i, results[i]);
-    }
+    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
+    write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
 
@@ -624,10 +726,8 @@ void BatchSolver::run_pisarenko(const MomentSpans& moments, std::size_t n,
         r.status = PixelStatus::invalid_measurement;  // solve_pixel's finite check
     }
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) {
-      if (finite[i]) finish(gather_pixel(re, im, size, i, b), results[i], false);
-      write_output(out, start + i, results[i]);
-    }
+    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
+    write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
 
@@ -675,8 +775,8 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
     std::size_t diffuse = 0;
     for (std::size_t i = 0; i < count; ++i) {
       const auto pixel = gather_pixel(re, im, size, i, b);
-      results[i] = PixelResult{};
       if (!all_finite(pixel)) {
+        results[i] = PixelResult{};
         results[i].status = PixelStatus::invalid_measurement;
         continue;
       }
@@ -696,40 +796,46 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
       diffuse_decision_status[diffuse] = decision_status;
       ++diffuse;
     }
-    if (diffuse > 0) {
+    if (diffuse == count) {
+      // Every pixel of the tile is MESE-bound (the common case at m = 3, where the screen
+      // decides 97–100 %): the tile's own spans and models, no compaction copies, and the
+      // results are solved in place (adaptive_result's diffuse case below, without its copies).
+      const std::span<PixelResult> tile_results(results.data(), count);
+      if (reuse_models)
+        mese_tile_solve(re, im, re, im, tile_models, tile_shifted, tile_results);
+      else
+        mese_tile(re, im, tile_results);
+      for (std::size_t i = 0; i < count; ++i) {
+        PixelResult& r = results[i];
+        if (r.status == PixelStatus::ok && diffuse_decision_status[i] != PixelStatus::ok)
+          r.status = diffuse_decision_status[i];
+        r.confidence = 0;
+      }
+    } else if (diffuse > 0) {
       const std::span<PixelResult> dres(diffuse_results.data(), diffuse);
-      if (diffuse == count) {
-        // Every pixel of the tile is MESE-bound (the common case at m = 3, where the screen
-        // decides 97–100 %): the tile's own spans and models, no compaction copies.
-        if (reuse_models)
-          mese_tile_solve(re, im, re, im, tile_models, tile_shifted, dres);
-        else
-          mese_tile(re, im, dres);
-      } else {
-        // Compact the MESE pixels (SoA) and their models; diffuse_index[k] ≥ k, so in place.
-        for (std::size_t k = 0; k < diffuse; ++k) {
-          const std::size_t i = diffuse_index[k];
-          const auto pixel = gather_pixel(re, im, size, i, b);
-          for (int j = 0; j < size; ++j) {
-            diffuse_re[j][k] = pixel[j].real();
-            diffuse_im[j][k] = pixel[j].imag();
-          }
-          if (reuse_models && k != i) {
-            models[k] = models[i];
-            shifted_positive[k] = shifted_positive[i];
-          }
-        }
-        std::array<std::span<const float>, kMaxSize> dre{}, dim{};
+      // Compact the MESE pixels (SoA) and their models; diffuse_index[k] ≥ k, so in place.
+      for (std::size_t k = 0; k < diffuse; ++k) {
+        const std::size_t i = diffuse_index[k];
+        const auto pixel = gather_pixel(re, im, size, i, b);
         for (int j = 0; j < size; ++j) {
-          dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
-          dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
+          diffuse_re[j][k] = pixel[j].real();
+          diffuse_im[j][k] = pixel[j].imag();
         }
-        if (reuse_models) {
-          mese_tile_solve(dre, dim, dre, dim, tile_models.first(diffuse),
-                          params_.apply_bias ? tile_shifted.first(diffuse) : tile_shifted, dres);
-        } else {
-          mese_tile(dre, dim, dres);
+        if (reuse_models && k != i) {
+          models[k] = models[i];
+          shifted_positive[k] = shifted_positive[i];
         }
+      }
+      std::array<std::span<const float>, kMaxSize> dre{}, dim{};
+      for (int j = 0; j < size; ++j) {
+        dre[j] = std::span<const float>(diffuse_re[j].data(), diffuse);
+        dim[j] = std::span<const float>(diffuse_im[j].data(), diffuse);
+      }
+      if (reuse_models) {
+        mese_tile_solve(dre, dim, dre, dim, tile_models.first(diffuse),
+                        params_.apply_bias ? tile_shifted.first(diffuse) : tile_shifted, dres);
+      } else {
+        mese_tile(dre, dim, dres);
       }
       ModelDecision<float> decision;
       decision.model = SceneModel::diffuse;
@@ -739,10 +845,8 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
       }
     }
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) {
-      finish(gather_pixel(re, im, size, i, b), results[i], false);
-      write_output(out, start + i, results[i]);
-    }
+    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
+    write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
 
@@ -770,11 +874,8 @@ void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
     for (std::size_t i = 0; i < count; ++i)
       results[i] = solve_unfinished(gather_pixel(re, im, size, i, b));
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) {
-      const auto pixel = gather_pixel(re, im, size, i, b);
-      if (all_finite(pixel)) finish(pixel, results[i], false);
-      write_output(out, start + i, results[i]);
-    }
+    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
+    write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
 

@@ -332,6 +332,11 @@ PixelResult mese_reference(std::vector<Cf> b) {
 constexpr double kMeseBatchPhaseTolerance = 2e-5;  // [rad]
 constexpr float kMeseBatchRangeTolerance =
     float(kMeseBatchPhaseTolerance * 299792458.0 / (4.0 * 3.14159265358979323846 * 23e6));  // [m]
+// direct and the return weights of a MESE pixel are the Christoffel mass at its peaks
+// (christoffel.hpp), evaluated by the SIMD christoffel_mass_batch at the batch-refined peak in
+// run() and by the scalar christoffel_mass in solve_pixel: both roundings, and the slope of μ
+// times the phase tolerance above. Relative to b₀; the worst seen is printed.
+constexpr float kMeseBatchWeightTolerance = 1e-4f;
 
 // Biased pixels: run() solves λ_min(A₀) of the pixels to bias 16 at a time (bias_batch), repeating
 // bias<float>'s iteration per lane; the vectorised recursion contracts multiply-adds into FMAs
@@ -405,7 +410,7 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
     configs.push_back(p);
   }
   int compared = 0, not_identical = 0, adaptive_diffuse = 0;
-  double worst_rad = 0;
+  double worst_rad = 0, worst_weight = 0;
   for (const auto& params : configs) {
     Tile tile = realistic_tile(params.m, 400, 31 + params.m);
     for (std::size_t p = 0; p < tile.pixels.size(); p += 37) {
@@ -433,13 +438,17 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
       expect_mese_range(out.range[p], want, where);
       expect_amplitude(out.amplitude[p], want, where);
       EXPECT_EQ(out.returns[p], want.returns) << where;
-      EXPECT_EQ(out.direct[p], want.direct) << where;
-      EXPECT_EQ(out.indirect[p], want.indirect) << where;
+      // direct / weights: the Christoffel mass at the (batch-refined) peak, smooth in it.
+      const float weight_tol = kMeseBatchWeightTolerance * std::max(out.amplitude[p], 1e-30f);
+      EXPECT_NEAR(out.direct[p], want.direct, weight_tol) << where;
+      EXPECT_NEAR(out.indirect[p], want.indirect, weight_tol) << where;
+      worst_weight = std::max(worst_weight, double(std::abs(out.direct[p] - want.direct)) /
+                                                std::max(out.amplitude[p], 1e-30f));
       for (int k = 1; k < kMaxReturns; ++k) {  // further peaks: refined as the first one
         PixelResult further = want;
         further.range = want.further_range[k - 1];
         expect_mese_range(out.plane_range[k][p], further, where + " plane " + std::to_string(k));
-        EXPECT_EQ(out.plane_weight[k][p], want.further_weight[k - 1]) << where;
+        EXPECT_NEAR(out.plane_weight[k][p], want.further_weight[k - 1], weight_tol) << where;
       }
       // Confidence is evaluated at the reported range: smooth in it, so the same tolerance scale.
       EXPECT_NEAR(out.confidence[p], want.confidence, 1e-3f) << where;
@@ -457,8 +466,10 @@ TEST(Batch, TiledMeseAgreesWithSolvePixel) {
   }
   EXPECT_GT(compared, 3000);
   EXPECT_GT(adaptive_diffuse, 300);  // the adaptive configs did exercise the tiled MESE path
-  std::printf("MESE batch vs solve_pixel: %d of %d ranges not bit-identical, worst %.3g rad\n",
-              not_identical, compared, worst_rad);
+  std::printf(
+      "MESE batch vs solve_pixel: %d of %d ranges not bit-identical, worst %.3g rad; worst "
+      "direct %.3g b0\n",
+      not_identical, compared, worst_rad, worst_weight);
 }
 
 TEST(Batch, MeseRangeOfOneReturnPlusUniformIsExact) {
@@ -818,9 +829,9 @@ Tile dirac_tile(int m, const std::vector<Dirac>& returns, double uniform, std::s
 }
 
 // Planes 0..K−1 are the K returns (range within range_tol [m], weight within weight_tol of the
-// truth; weights 0 when `no_weights`, MESE), planes K.. are 0; plane 0 = range / direct.
+// truth), planes K.. are 0; plane 0 = range / direct.
 void expect_planes(const Outputs& out, std::size_t p, const std::vector<Dirac>& truth, double step,
-                   float range_tol, float weight_tol, bool no_weights, const std::string& where) {
+                   float range_tol, float weight_tol, const std::string& where) {
   const std::size_t count = truth.size();
   ASSERT_EQ(out.returns[p], count) << where << " p=" << p;
   EXPECT_EQ(out.plane_range[0][p], out.range[p]) << where;
@@ -833,10 +844,7 @@ void expect_planes(const Outputs& out, std::size_t p, const std::vector<Dirac>& 
       continue;
     }
     EXPECT_NEAR(out.plane_range[k][p], truth[k].range_m + double(p) * step, range_tol) << at;
-    if (no_weights)
-      EXPECT_EQ(out.plane_weight[k][p], 0.0f) << at;
-    else
-      EXPECT_NEAR(out.plane_weight[k][p], truth[k].weight, weight_tol) << at;
+    EXPECT_NEAR(out.plane_weight[k][p], truth[k].weight, weight_tol) << at;
   }
 }
 
@@ -855,7 +863,7 @@ TEST(Batch, TwoDiracsFillReturnPlanesZeroAndOne) {
     Outputs out(tile.pixels.size());
     ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
     for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
-      expect_planes(out, p, truth, step, 5e-3f, 1e-2f, false, std::string(to_string(method)));
+      expect_planes(out, p, truth, step, 5e-3f, 1e-2f, std::string(to_string(method)));
       // solve_pixel reports the same further return.
       const PixelResult pixel = solver.solve_pixel(tile.pixels[p]);
       EXPECT_NEAR(pixel.further_range[0], out.plane_range[1][p], 1e-3f) << to_string(method);
@@ -878,7 +886,7 @@ TEST(Batch, ThreeDiracsFillThreeReturnPlanes) {
       Outputs out(tile.pixels.size());
       ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
       for (std::size_t p = 0; p < tile.pixels.size(); ++p)
-        expect_planes(out, p, truth, step, 5e-3f, 1e-2f, false,
+        expect_planes(out, p, truth, step, 5e-3f, 1e-2f,
                       std::string(to_string(method)) + " m=" + std::to_string(m));
     }
   }
@@ -886,20 +894,31 @@ TEST(Batch, ThreeDiracsFillThreeReturnPlanes) {
 
 // Measured: 0.22 mm (plane 0), 0.36 mm (plane 1) at m = 8, uniform 0.05.
 constexpr float kMeseTwoPeakRangeTolerance = 2e-3f;  // [m]
+constexpr double kMeseTwoPeakUniform = 0.05;
+constexpr float kMeseTwoPeakWeightTolerance = 1e-3f;  // [units of b]; measured 6e-5
 
 TEST(Batch, MeseFurtherPeaksFillReturnPlanes) {
   // Two well separated returns plus a uniform floor: the MESE (Eq. 2) has one peak near each
-  // (Sec. 5.3), both above the 0.1 relative threshold; the density has no weights, so the weight
-  // planes are 0 (as direct). A MESE peak is pulled by the other return (finite m), so the
-  // tolerance is the measured error with a 5× margin rather than an exact answer.
+  // (Sec. 5.3), both above the 0.1 relative threshold. A MESE peak is pulled by the other return
+  // (finite m), so the range tolerance is the measured error with a 5× margin. The weights are
+  // the Christoffel mass at each peak (christoffel.hpp): for returns this far apart, w + u/(m + 1)
+  // (the uniform share within the resolution), which the truth's weights plus 0.05/9 are.
   const std::vector<Dirac> truth = {{1.2, 1.0}, {3.1, 0.6}};
   const double step = 1e-3;
-  const Tile tile = dirac_tile(8, truth, 0.05, 130, step);
+  const Tile tile = dirac_tile(8, truth, kMeseTwoPeakUniform, 130, step);
   const BatchSolver solver(params_for(Method::mese, 8));
   Outputs out(tile.pixels.size());
   ASSERT_TRUE(solver.run(tile.spans(), out.spans()));
-  for (std::size_t p = 0; p < tile.pixels.size(); ++p)
-    expect_planes(out, p, truth, step, kMeseTwoPeakRangeTolerance, 0.0f, true, "mese");
+  std::vector<Dirac> mass = truth;  // w + u/(m + 1)
+  for (Dirac& d : mass) d.weight += kMeseTwoPeakUniform / 9;
+  double worst = 0;
+  for (std::size_t p = 0; p < tile.pixels.size(); ++p) {
+    for (int k = 0; k < 2; ++k)
+      worst = std::max(worst, std::abs(out.plane_weight[k][p] - mass[k].weight));
+    expect_planes(out, p, mass, step, kMeseTwoPeakRangeTolerance, kMeseTwoPeakWeightTolerance,
+                  "mese");
+  }
+  std::printf("MESE two peaks: worst |weight - (w + u/(m+1))| %.3g\n", worst);
 }
 
 TEST(Batch, ReturnPlanesAreTheReturnsInAscendingRange) {

@@ -10,11 +10,14 @@
 //   range        [m]  first return / first MESE peak above the relative threshold (0 if none)
 //   amplitude         weight of that return in moment units (MESE: b₀ after biasing)
 //   direct            weight of the direct (first) return (Sec. 5.1); naive/two_frequency:
-//                     = amplitude
-//   indirect          sum of the other returns' weights (naive/two_frequency: 0, not separable)
+//                     = amplitude; MESE (a density): the Christoffel mass at the first peak, the
+//                     largest mass a return there can carry (christoffel.hpp)
+//   indirect          sum of the other returns' weights (naive/two_frequency: 0, not separable;
+//                     MESE: b₀ − direct)
 //   returns           number of returns found (MESE: number of peaks above the threshold)
 //   returns_range[k]  [m] the k-th return above the threshold in ascending range, k <
-//   returns_weight[k] kMaxReturns (k = 0: range / direct); 0 for k ≥ returns (MESE: weight 0)
+//   returns_weight[k] kMaxReturns (k = 0: range / direct); 0 for k ≥ returns (MESE: the
+//                     Christoffel mass at each peak)
 //   confidence        ∈ [0, 1] from the Sec. 5.2 bounds when compute_confidence, else 0
 //   status            PixelStatus as uint8
 #pragma once
@@ -74,7 +77,7 @@ struct BatchOutputs {
   /// All returns above the relative threshold, ascending in range: plane k holds the k-th
   /// (k = 0: = range, direct), 0 where k ≥ returns. Pisarenko / adaptive sparse: the K-Dirac fit's
   /// returns (weights Eq. 4, moment units); two_dirac: both returns; MESE (and adaptive's diffuse
-  /// pixels): the further peaks, weight 0 (a density, no weights: as direct); naive /
+  /// pixels): the further peaks, each weighted by the Christoffel mass there (as direct); naive /
   /// two_frequency / single return: plane 0 only. Empty planes are not written (no cost).
   std::array<std::span<float>, kMaxReturns> returns_range{};
   std::array<std::span<float>, kMaxReturns> returns_weight{};
@@ -209,6 +212,8 @@ class BatchSolver {
               bool with_confidence = true) const noexcept;
   PixelResult solve_unfinished(std::span<const Complex<float>> b) const noexcept;
   void mese_returns(const MeseRange<float>& peak, PixelResult& result) const noexcept;
+  float mese_return_phase(const PixelResult& result, int k) const noexcept;
+  void mese_weights(const std::array<float, kMaxReturns>& mass, PixelResult& result) const noexcept;
   PixelResult solve_method(std::span<const Complex<float>> b) const noexcept;
   void confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
                        const std::array<std::span<const float>, kMaxSize>& im,
