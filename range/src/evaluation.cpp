@@ -264,6 +264,8 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     pipeline.prepare(config, width, height, m, f);
     Accumulator all, multi;
     double seconds = 0, cpu_seconds = 0;
+    double share_error = 0, share_estimate = 0, share_truth = 0;
+    std::uint64_t share_pixels = 0;
     for (std::size_t i = 0; i < moments.size(); ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       const double c0 = thread_cpu_seconds();
@@ -279,6 +281,15 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
         const float e = std::abs(out->range_m[p] - t.range_m[p]);
         all.errors.push_back(e);
         if (multipath[p]) multi.errors.push_back(e);
+        const double b0 = moments[i]->moments_re[p];
+        const double light = double(t.direct[p]) + double(t.indirect[p]);
+        if (b0 > 0 && light > 0 && std::isfinite(out->direct[p])) {
+          const double estimate = out->direct[p] / b0, truth = t.direct[p] / light;
+          share_error += std::abs(estimate - truth);
+          share_estimate += estimate;
+          share_truth += truth;
+          ++share_pixels;
+        }
       }
     }
     MethodEvaluation me;
@@ -287,6 +298,11 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     me.multipath = multi.finish();
     me.process_ms = 1e3 * seconds / double(moments.size());
     me.process_cpu_ms = 1e3 * cpu_seconds / double(moments.size());
+    if (share_pixels > 0) {
+      me.direct_share_mae = share_error / double(share_pixels);
+      me.direct_share_mean = share_estimate / double(share_pixels);
+      me.direct_share_truth = share_truth / double(share_pixels);
+    }
     result.methods.push_back(me);
     say(options, std::string(core::to_string(method)) + ": MAE " +
                      std::to_string(me.all.mae_m * 100) + " cm");
@@ -335,6 +351,14 @@ std::string format_table(const EvaluationResult& r) {
     text += row(name.c_str(), "all", me.all);
     text += row("", "multipath", me.multipath);
   }
+  text += "direct share (direct / b0 against the truth's direct / (direct + indirect)):\n";
+  for (const auto& me : r.methods) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%-14s MAE %.3f, mean %.3f (truth %.3f)\n",
+                  std::string(core::to_string(me.method)).c_str(), me.direct_share_mae,
+                  me.direct_share_mean, me.direct_share_truth);
+    text += line;
+  }
   return text;
 }
 
@@ -352,12 +376,16 @@ std::string format_json(const EvaluationResult& r) {
   std::string text = head;
   for (std::size_t i = 0; i < r.methods.size(); ++i) {
     const auto& me = r.methods[i];
-    char ms[64], cpu[64];
+    char ms[64], cpu[64], share[160];
     std::snprintf(ms, sizeof ms, "%.4g", me.process_ms);
     std::snprintf(cpu, sizeof cpu, "%.4g", me.process_cpu_ms);
+    std::snprintf(share, sizeof share,
+                  ", \"direct_share_mae\": %.6g, \"direct_share_mean\": %.6g, "
+                  "\"direct_share_truth\": %.6g",
+                  me.direct_share_mae, me.direct_share_mean, me.direct_share_truth);
     text += std::string(i ? ", " : "") + "{\"method\": \"" +
             std::string(core::to_string(me.method)) + "\", \"process_ms\": " + ms +
-            ", \"process_cpu_ms\": " + cpu + ", \"all\": " + json_stats(me.all) +
+            ", \"process_cpu_ms\": " + cpu + share + ", \"all\": " + json_stats(me.all) +
             ", \"multipath\": " + json_stats(me.multipath) + "}";
   }
   return text + "]}\n";

@@ -49,6 +49,12 @@ TEST(RangeEvaluation, CornerAdaptiveBeatsNaiveOnMultipath) {
   EXPECT_LT(adaptive.multipath.mae_m,
             1.15 * std::min(mese.multipath.mae_m, of(r, core::Method::pisarenko).multipath.mae_m));
   EXPECT_EQ(adaptive.all.flagged, 0.0);
+  // Direct / indirect separation (RangeFrame direct as a share of b₀ against the truth's direct
+  // share; the MESE's direct is the Christoffel mass at its peak, core/christoffel.hpp).
+  // Measured at 64×48: MESE 0.048, adaptive 0.049, Pisarenko 0.084, naive 0.115 (|b₁|/b₀).
+  EXPECT_LT(mese.direct_share_mae, 0.065);
+  EXPECT_LT(adaptive.direct_share_mae, 0.065);
+  EXPECT_LT(2.0 * adaptive.direct_share_mae, naive.direct_share_mae);
 }
 
 TEST(RangeEvaluation, MirrorWallMultipathCorrected) {
@@ -61,6 +67,12 @@ TEST(RangeEvaluation, MirrorWallMultipathCorrected) {
   EXPECT_LT(adaptive, 0.021);
   EXPECT_LT(of(r, core::Method::pisarenko).all.mae_m, 0.036);
   EXPECT_LT(adaptive, 1.15 * of(r, core::Method::mese).all.mae_m);
+  // Direct share (as on the corner). Measured at 64×48: MESE 0.044, adaptive 0.045, Pisarenko
+  // 0.078, naive 0.188.
+  EXPECT_LT(of(r, core::Method::mese).direct_share_mae, 0.06);
+  EXPECT_LT(of(r, core::Method::adaptive).direct_share_mae, 0.06);
+  EXPECT_LT(of(r, core::Method::adaptive).direct_share_mae,
+            of(r, core::Method::pisarenko).direct_share_mae);
 }
 
 TEST(RangeEvaluation, BadSceneIsAnInvalidArgument) {

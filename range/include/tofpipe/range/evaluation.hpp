@@ -66,6 +66,12 @@ struct MethodEvaluation {
   double process_ms = 0;      ///< mean RangePipeline::process time per frame (this machine)
   /// mean CPU time of the calling thread in process() per frame [ms] (all of it with threads = 1)
   double process_cpu_ms = 0;
+  /// The direct/indirect separation (RangeFrame direct) against the truth, over the scene pixels
+  /// with a valid estimate: the share of the light in the direct return, estimated direct / b₀ (b₀
+  /// of the calibrated MomentFrame) against the truth's direct / (direct + indirect).
+  double direct_share_mae = 0;    ///< mean |estimated − true share|
+  double direct_share_mean = 0;   ///< mean estimated share
+  double direct_share_truth = 0;  ///< mean true share on the same pixels
 };
 
 struct EvaluationResult {
