@@ -57,7 +57,7 @@ int run(Node& node) {
       node.declare<double>("amplitude_range", 0.0, "a.u.", 0.0, 1e12,
                            "amplitude PNG colour range [0, this]; 0 = auto (2nd-98th percentile)");
   const auto queue_depth = node.declare<std::uint64_t>("queue_depth", 3, "frames", 1, 16,
-                                                       "pre-allocated frame buffers (~12 MB each)");
+                                                       "pre-allocated frame buffers (~28 MB each)");
   const double cloud_timeout_ms = node.declare<double>(
       "cloud_timeout_ms", 500.0, "ms", 1.0, 10000.0,
       "wait this long for a written frame's point cloud, then write it without");

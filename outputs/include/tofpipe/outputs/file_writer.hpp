@@ -41,7 +41,7 @@ struct FileWriterOptions {
   std::uint32_t decimation = 2;  ///< point clouds: every k-th pixel in x and y
   float depth_range_m = 0.0F;    ///< depth PNG colour range [0, this] [m]; 0 = auto
   float amplitude_range = 0.0F;  ///< amplitude PNG range [0, this] [a.u.]; 0 = auto
-  std::size_t queue_depth = 3;   ///< pre-allocated frame buffers (~12 MB each)
+  std::size_t queue_depth = 3;   ///< pre-allocated frame buffers (~28 MB each)
 };
 
 /// Percentiles of the automatic PNG colour range (docs/outputs.md).

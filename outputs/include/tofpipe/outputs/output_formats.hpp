@@ -8,7 +8,7 @@
 namespace tofpipe::outputs {
 
 struct OutputFormats {
-  bool exr = false;  ///< <stem>_depth.exr: range, amplitude, confidence, status
+  bool exr = false;  ///< <stem>_depth.exr: every RangeFrame plane (depth_exr.hpp)
   bool png = false;  ///< <stem>_depth.png and <stem>_amplitude.png (TURBO colour map)
   bool pcd = false;  ///< <stem>_points.pcd (binary)
   bool ply = false;  ///< <stem>_points.ply (binary little-endian)
