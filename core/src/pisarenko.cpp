@@ -116,7 +116,7 @@ int solve_weights(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMax
   const int rows = 2 * (m + 1 - first);
   constexpr T eps = std::numeric_limits<T>::epsilon();
   for (int pass = 0; pass <= kMaxOrder && count > 0; ++pass) {
-    Matrix<T> a{};
+    Matrix<T> a;  // rows × count written below; least_squares reads no other entry
     std::array<T, kMaxRows> y{};
     Powers<T> e;
     unit_powers(phase, count, m, e);
@@ -176,7 +176,7 @@ void refine(std::span<const Complex<T>> b, T b0_sparse, std::array<T, kMaxOrder>
   T current = residual_norm2(b, b0_sparse, phase, weight, count, first);
   for (int it = 0; it < iterations && count > 0; ++it) {
     if (!(current > T(0))) return;
-    Matrix<T> jac{};
+    Matrix<T> jac;  // rows × 2·count written below; least_squares reads no other entry
     std::array<T, kMaxRows> r{};
     Powers<T> powers;
     unit_powers(phase, count, m, powers);
