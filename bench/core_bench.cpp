@@ -182,6 +182,17 @@ void BM_Batch(benchmark::State& state, Method method, bool confidence) {
   state.counters["naive_ns_per_px"] = naive_ns;
 }
 
+/// The SoA spans of pixels [start, start + count) of `tile`, harmonics 0..m (as the solver's
+/// 128-pixel tiles).
+void tile_spans(const Tile& tile, int m, std::size_t start, std::size_t count,
+                std::array<std::span<const float>, kMaxSize>& re,
+                std::array<std::span<const float>, kMaxSize>& im) {
+  for (int j = 0; j <= m; ++j) {
+    re[j] = std::span<const float>(tile.re[j]).subspan(start, count);
+    im[j] = std::span<const float>(tile.im[j]).subspan(start, count);
+  }
+}
+
 void BM_MeseBatchPair(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
   constexpr std::size_t kTile = BatchSolver::kMeseTilePixels;
@@ -194,10 +205,7 @@ void BM_MeseBatchPair(benchmark::State& state) {
   for (auto _ : state) {
     for (std::size_t start = 0; start < kTilePixels; start += kTile) {
       std::array<std::span<const float>, kMaxSize> re{}, im{};
-      for (int j = 0; j <= m; ++j) {
-        re[j] = std::span<const float>(tile.re[j]).subspan(start, kTile);
-        im[j] = std::span<const float>(tile.im[j]).subspan(start, kTile);
-      }
+      tile_spans(tile, m, start, kTile, re, im);
       mese_prepare_batch(m, re, im, relative_bias, shifted_positive, models);
       mese_range_fast_batch(models, options, ranges);
       benchmark::DoNotOptimize(ranges.data());
@@ -221,10 +229,7 @@ void BM_ChristoffelBatch(benchmark::State& state) {
   for (auto _ : state) {
     for (std::size_t start = 0; start < kTilePixels; start += kTile) {
       std::array<std::span<const float>, kMaxSize> re{}, im{};
-      for (int j = 0; j <= m; ++j) {
-        re[j] = std::span<const float>(tile.re[j]).subspan(start, kTile);
-        im[j] = std::span<const float>(tile.im[j]).subspan(start, kTile);
-      }
+      tile_spans(tile, m, start, kTile, re, im);
       const std::span<const float> phases[] = {std::span<const float>(phase).subspan(start, kTile)};
       const std::span<const std::uint8_t> wants[] = {want};
       const std::span<float> masses[] = {mass};

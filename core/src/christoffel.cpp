@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "lane_sincos.hpp"
+#include "tofpipe/core/lane_levinson.hpp"
 #include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
@@ -69,41 +70,21 @@ void christoffel_pass(const std::array<std::span<const float>, kMaxSize>& re,
   const Vec b0 = load(re[0], 1.0f);
   Mask good = (b0 > 0.0f) & ((b0 - b0) == 0.0f);  // positive and finite
   const Vec inverse_b0 = one / (good ? b0 : one);
-  // Levinson on b/b₀ in lanes (levinson_shifted's recursion, toeplitz.cpp), keeping κ_k and E_k.
+  // Levinson on b/b₀ in lanes: lane_levinson on A₀ − x·I with x = −1 is B/b₀ (unit diagonal),
+  // the recursion of levinson_shifted (toeplitz.cpp), keeping κ_k and E_k.
   std::array<Vec, M + 1> br{}, bi{};
   for (int k = 1; k <= M; ++k) {
     br[k] = load(re[k], 0.0f) * inverse_b0;
     bi[k] = load(im[k], 0.0f) * inverse_b0;
   }
-  std::array<Vec, M + 1> ar{}, ai{};
-  std::array<Vec, M + 1> kappa_r{}, kappa_i{}, inverse_error{};
-  ar[0] = one;
-  Vec error = one;
-  inverse_error[0] = one;
-  for (int k = 1; k <= M; ++k) {
-    Vec dr = br[k], di = bi[k];
-    for (int l = 1; l < k; ++l) {
-      dr += br[k - l] * ar[l] - bi[k - l] * ai[l];
-      di += br[k - l] * ai[l] + bi[k - l] * ar[l];
-    }
-    const Vec minus_inverse = -(one / error);
-    const Vec kr = dr * minus_inverse, ki = di * minus_inverse;
-    kappa_r[k] = kr;
-    kappa_i[k] = ki;
-    for (int l = 0, r = k; l <= r; ++l, --r) {
-      const Vec alr = ar[l], ali = ai[l], arr = ar[r], ari = ai[r];
-      ar[l] = alr + (kr * arr + ki * ari);
-      ai[l] = ali + (ki * arr - kr * ari);
-      if (l != r) {
-        ar[r] = arr + (kr * alr + ki * ali);
-        ai[r] = ari + (ki * alr - kr * ali);
-      }
-    }
-    error *= 1.0f - (kr * kr + ki * ki);
-    good &= (error > 0.0f) & ((error - error) == 0.0f);
-    error = good ? error : one;  // failed lanes go on harmlessly (masked below)
-    inverse_error[k] = one / error;
-  }
+  LaneLevinsonPass<M, Vec> levinson_run;
+  lane_levinson<M, false, Vec, true>(br, bi, -one, levinson_run);
+  good &= levinson_run.failed < 0;
+  std::array<Vec, M + 1> inverse_error;
+  for (int k = 1; k <= M; ++k)
+    inverse_error[k] = one / (good ? levinson_run.error[k] : one);  // failed lanes: masked below
+  const std::array<Vec, M + 1>& kappa_r = levinson_run.reflection_r;
+  const std::array<Vec, M + 1>& kappa_i = levinson_run.reflection_i;
   // μ at each requested phase: the Szegő recursion of A_k(w), R_k(w), w = e^{−iφ}.
   for (std::size_t q = 0; q < phase.size(); ++q) {
     bool any = false;

@@ -1,6 +1,7 @@
 // One Levinson pass on A₀ − x·I for many pixels at once, one pixel per lane of a GCC vector: the
 // SIMD step that core::bias_batch (bias_batch.cpp) and calibration::fast_bias (fast_bias.cpp)
-// both run inside their eigen brackets. A₀ is the lane's Hermitian Toeplitz matrix B with a zero
+// both run inside their eigen brackets, and core::christoffel_mass_batch (christoffel.cpp) once per
+// pixel for its reflection coefficients. A₀ is the lane's Hermitian Toeplitz matrix B with a zero
 // diagonal (b_0 never enters: λ_min(B) = b_0 + λ_min(A₀)), and x a per-lane shift.
 //
 // The recursion is levinson_shifted's (toeplitz.cpp) with b_0 = 0, in the same float operations
@@ -36,16 +37,19 @@ struct LaneLevinsonPass {
   /// −‖a_k‖²), a lower bound of λ_min(A₀). Meaningful where positive definite, and only filled
   /// by lane_levinson<M, true>.
   V lower;
+  /// Re, Im κ_k at index k = 1..M (index 0 unused): only filled by lane_levinson<M, …, true>
+  /// (christoffel_mass_batch: the Szegő recursion of the predictor values).
+  std::array<V, M + 1> reflection_r, reflection_i;
 };
 
 /// Levinson on A₀ − x·I per lane: br[k], bi[k] = Re, Im b_k of every lane (k = 1..M; [0] is not
 /// read), x the lanes' shifts. WithLower also forms LaneLevinsonPass::lower (one multiply-add per
-/// order and two divisions more). noexcept, allocation-free, no branches on lane values.
-/// Static (internal linkage), as the two former per-file copies were: GCC then keeps one
-/// out-of-line copy per file and calls it knowing which registers it clobbers; as a shared weak
-/// symbol, g++ 12 -O3 emitted ~100 more instructions in each of fast_bias's solve<M> bracket
-/// loops, and declared `inline` it inlined all three passes (+25 % code).
-template <int M, bool WithLower, class V>
+/// order and two divisions more), WithReflection keeps κ_k. noexcept, allocation-free, no branches
+/// on lane values. Static (internal linkage), as the two former per-file copies were: GCC then
+/// keeps one out-of-line copy per file and calls it knowing which registers it clobbers; as a
+/// shared weak symbol, g++ 12 -O3 emitted ~100 more instructions in each of fast_bias's solve<M>
+/// bracket loops, and declared `inline` it inlined all three passes (+25 % code).
+template <int M, bool WithLower, class V, bool WithReflection = false>
 static void lane_levinson(const std::array<V, M + 1>& br, const std::array<V, M + 1>& bi, V x,
                           LaneLevinsonPass<M, V>& out) noexcept {
   using Mask = typename LaneLevinsonPass<M, V>::Mask;
@@ -72,6 +76,10 @@ static void lane_levinson(const std::array<V, M + 1>& br, const std::array<V, M 
     // −(1/E) is −1/E exactly (round to nearest is symmetric).
     const V minus_inverse = -inverse;
     const V kr = dr * minus_inverse, ki = di * minus_inverse;
+    if constexpr (WithReflection) {
+      out.reflection_r[k] = kr;
+      out.reflection_i[k] = ki;
+    }
     // a ← [a; 0] + κ [0; J conj(a)], in place from both ends (multiply_conj(κ, a) = (κr·ar +
     // κi·ai, κi·ar − κr·ai)).
     for (int l = 0, r = k; l <= r; ++l, --r) {
