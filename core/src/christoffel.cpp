@@ -59,9 +59,13 @@ void christoffel_pass(const std::array<std::span<const float>, kMaxSize>& re,
                       int count) noexcept {
   alignas(64) std::array<float, kLanes> buffer{};
   auto load = [&](std::span<const float> plane, float pad) noexcept {
+    Vec v;
+    if (count == kLanes) {  // a full pass: one unaligned vector load
+      __builtin_memcpy(&v, plane.data() + start, sizeof(v));
+      return v;
+    }
     std::fill(buffer.begin(), buffer.end(), pad);
     std::copy_n(plane.data() + start, count, buffer.begin());
-    Vec v;
     __builtin_memcpy(&v, buffer.data(), sizeof(v));
     return v;
   };
