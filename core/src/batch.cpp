@@ -361,19 +361,13 @@ PixelResult BatchSolver::solve_mese(std::span<const Complex<float>> b) const noe
   const MeseRange<float> peak = mese_range_fast<float>(model, mese_range_options_);
   r.status = peak.status;
   if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) return r;
-  mese_returns(peak, r);
-  std::array<float, kMaxReturns> mass{};
+  std::array<float, kMaxReturns> phase{}, mass{};
+  mese_returns(peak, r, phase);
   for (int k = 0; k < std::min<int>(r.returns, kMaxReturns); ++k)
-    mass[k] = christoffel_mass<float>(work, mese_return_phase(r, k));
+    mass[k] = christoffel_mass<float>(work, phase[k]);
   mese_weights(mass, r);
   if (biased && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   return r;
-}
-
-float BatchSolver::mese_return_phase(const PixelResult& r, int k) const noexcept {
-  // The phase of plane k back from its range (as the batch path does, so both evaluate μ at the
-  // same phase).
-  return (k == 0 ? r.range : r.further_range[k - 1]) / meters_per_radian_;
 }
 
 void BatchSolver::mese_weights(const std::array<float, kMaxReturns>& mass,
@@ -389,21 +383,26 @@ void BatchSolver::mese_weights(const std::array<float, kMaxReturns>& mass,
     r.further_weight[k - 1] = std::clamp(mass[k], 0.0f, r.amplitude);
 }
 
-void BatchSolver::mese_returns(const MeseRange<float>& peak, PixelResult& r) const noexcept {
+void BatchSolver::mese_returns(const MeseRange<float>& peak, PixelResult& r,
+                               std::array<float, kMaxReturns>& phase) const noexcept {
   // The peaks above the relative threshold (Sec. 5.3), ascending in phase (mese_range lists them
-  // so): the first is the reported range, the next kMaxReturns − 1 are the further returns. The
-  // MESE is a density, so they carry no weight (0, as direct).
+  // so): the first is the reported range, the next kMaxReturns − 1 are the further returns;
+  // `phase` gets their phases [rad] (0 beyond `returns`) for mese_weights' Christoffel mass.
   r.range = peak.range_m;
   const float threshold = params_.relative_threshold * peak.max_density;
   // Branch-free compaction (whether a peak counts is data-dependent: a branch mispredicts): every
   // peak is stored at the next free slot, which advances only if it counts.
-  std::array<float, kMaxOrder + 1> range{};
+  std::array<float, kMaxOrder + 1> kept{};
   int above = 0;
   for (int k = 0; k < std::min(peak.peak_count, kMaxOrder); ++k) {
-    range[above] = peak.peak_phase[k] * meters_per_radian_;
+    kept[above] = peak.peak_phase[k];
     above += peak.peak_density_of[k] >= threshold;
   }
-  for (int i = 1; i < kMaxReturns; ++i) r.further_range[i - 1] = i < above ? range[i] : 0.0f;
+  phase[0] = above > 0 ? peak.phase_rad : 0.0f;
+  for (int i = 1; i < kMaxReturns; ++i) {
+    phase[i] = i < above ? kept[i] : 0.0f;
+    r.further_range[i - 1] = phase[i] * meters_per_radian_;
+  }
   r.returns = static_cast<std::uint8_t>(above);
 }
 
@@ -439,9 +438,10 @@ void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) 
   }
 }
 
-/// write_output for the pixels start.. of a tile, one output plane at a time: the same values,
-/// but each plane's emptiness is tested once per tile instead of once per pixel, and each loop
-/// is one store stream (per pixel, 15 branches and 15 scattered stores were ≈ 7 % of the MESE
+/// write_output of guard_finite'ed results for the pixels start.. of a tile, one output plane at
+/// a time: the same values, but each plane's emptiness is tested once per tile instead of once
+/// per pixel, each loop is one store stream, and the finite guard runs inside it (vectorised)
+/// instead of per pixel (per pixel, 15 branches and 15 scattered stores were ≈ 7 % of the MESE
 /// path's time on the acceptance scenes).
 void write_tile_output(const BatchOutputs& out, std::size_t start,
                        std::span<const PixelResult> results) noexcept {
@@ -451,23 +451,27 @@ void write_tile_output(const BatchOutputs& out, std::size_t start,
     auto* dst = target.data() + start;
     for (std::size_t i = 0; i < count; ++i) dst[i] = value(results[i]);
   };
-  plane(out.range, [](const PixelResult& r) noexcept { return r.range; });
-  plane(out.amplitude, [](const PixelResult& r) noexcept { return r.amplitude; });
-  plane(out.direct, [](const PixelResult& r) noexcept { return r.direct; });
-  plane(out.indirect, [](const PixelResult& r) noexcept { return r.indirect; });
+  plane(out.range, [](const PixelResult& r) noexcept { return finite_or_zero(r.range); });
+  plane(out.amplitude, [](const PixelResult& r) noexcept { return finite_or_zero(r.amplitude); });
+  plane(out.direct, [](const PixelResult& r) noexcept { return finite_or_zero(r.direct); });
+  plane(out.indirect, [](const PixelResult& r) noexcept { return finite_or_zero(r.indirect); });
   plane(out.returns, [](const PixelResult& r) noexcept { return r.returns; });
-  plane(out.confidence, [](const PixelResult& r) noexcept { return r.confidence; });
+  plane(out.confidence, [](const PixelResult& r) noexcept {
+    return std::clamp(finite_or_zero(r.confidence), 0.0f, 1.0f);
+  });
   plane(out.status,
         [](const PixelResult& r) noexcept { return static_cast<std::uint8_t>(r.status); });
-  plane(out.returns_range[0],
-        [](const PixelResult& r) noexcept { return r.returns > 0 ? r.range : 0.0f; });
-  plane(out.returns_weight[0],
-        [](const PixelResult& r) noexcept { return r.returns > 0 ? r.direct : 0.0f; });
+  plane(out.returns_range[0], [](const PixelResult& r) noexcept {
+    return r.returns > 0 ? finite_or_zero(r.range) : 0.0f;
+  });
+  plane(out.returns_weight[0], [](const PixelResult& r) noexcept {
+    return r.returns > 0 ? finite_or_zero(r.direct) : 0.0f;
+  });
   for (int k = 1; k < kMaxReturns; ++k) {
     plane(out.returns_range[k],
-          [k](const PixelResult& r) noexcept { return r.further_range[k - 1]; });
+          [k](const PixelResult& r) noexcept { return finite_or_zero(r.further_range[k - 1]); });
     plane(out.returns_weight[k],
-          [k](const PixelResult& r) noexcept { return r.further_weight[k - 1]; });
+          [k](const PixelResult& r) noexcept { return finite_or_zero(r.further_weight[k - 1]); });
   }
 }
 
@@ -603,29 +607,31 @@ void BatchSolver::mese_tile_solve(const std::array<std::span<const float>, kMaxS
   // (e) first peaks, the minima of consecutive pixels sharing SIMD lanes.
   mese_range_fast_batch(models.first(count), mese_range_options_,
                         std::span<MeseRange<float>>(ranges.data(), count));
-  // (f) as solve_mese: range, peaks above the threshold, biased status.
+  // (f) as solve_mese: range, peaks above the threshold (their phases into the planes of (g)),
+  // biased status.
+  std::array<std::array<float, kTile>, kMaxReturns> phase_planes;
+  std::array<std::array<float, kTile>, kMaxReturns> mass_planes;
+  std::array<std::array<std::uint8_t, kTile>, kMaxReturns> want_planes;
   for (std::size_t i = 0; i < count; ++i) {
+    for (int k = 0; k < kMaxReturns; ++k) {
+      want_planes[k][i] = 0;
+      phase_planes[k][i] = 0.0f;
+    }
     if (skip[i]) continue;
     PixelResult& r = results[i];
     const MeseRange<float>& peak = ranges[i];
     r.status = peak.status;
     if (peak.status != PixelStatus::ok && peak.status != PixelStatus::biased) continue;
-    mese_returns(peak, r);
+    std::array<float, kMaxReturns> phase;
+    mese_returns(peak, r, phase);
+    for (int k = 0; k < kMaxReturns; ++k) {
+      phase_planes[k][i] = phase[k];
+      want_planes[k][i] = k < r.returns;
+    }
     if (biased[i] && r.status == PixelStatus::ok) r.status = PixelStatus::biased;
   }
   // (g) as solve_mese: direct and the further weights, the Christoffel mass at each return, on
   // the moments the MESE saw (the biased ones where (d) biased), 16 pixels per SIMD pass.
-  std::array<std::array<float, kTile>, kMaxReturns> phase_planes;
-  std::array<std::array<float, kTile>, kMaxReturns> mass_planes;
-  std::array<std::array<std::uint8_t, kTile>, kMaxReturns> want_planes;
-  for (std::size_t i = 0; i < count; ++i) {
-    const PixelResult& r = results[i];
-    const bool solved = !skip[i] && r.returns > 0;
-    for (int k = 0; k < kMaxReturns; ++k) {
-      want_planes[k][i] = solved && k < r.returns;
-      phase_planes[k][i] = want_planes[k][i] ? mese_return_phase(r, k) : 0.0f;
-    }
-  }
   std::array<std::span<const float>, kMaxSize> seen_re = re, seen_im = im;
   std::array<std::array<float, kTile>, kMaxSize> biased_re, biased_im;
   if (to_bias > 0) {
@@ -673,7 +679,6 @@ void BatchSolver::run_mese(const MomentSpans& moments, std::size_t n,
     }
     mese_tile(re, im, std::span<PixelResult>(results.data(), count));
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
     write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
@@ -726,7 +731,6 @@ void BatchSolver::run_pisarenko(const MomentSpans& moments, std::size_t n,
         r.status = PixelStatus::invalid_measurement;  // solve_pixel's finite check
     }
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
     write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
@@ -845,7 +849,6 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
       }
     }
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
     write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }
@@ -874,7 +877,6 @@ void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
     for (std::size_t i = 0; i < count; ++i)
       results[i] = solve_unfinished(gather_pixel(re, im, size, i, b));
     confidence_tile(re, im, std::span<PixelResult>(results.data(), count));
-    for (std::size_t i = 0; i < count; ++i) guard_finite(results[i]);
     write_tile_output(out, start, std::span<const PixelResult>(results.data(), count));
   }
 }

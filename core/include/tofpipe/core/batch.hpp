@@ -211,8 +211,8 @@ class BatchSolver {
   void finish(std::span<const Complex<float>> b, PixelResult& result,
               bool with_confidence = true) const noexcept;
   PixelResult solve_unfinished(std::span<const Complex<float>> b) const noexcept;
-  void mese_returns(const MeseRange<float>& peak, PixelResult& result) const noexcept;
-  float mese_return_phase(const PixelResult& result, int k) const noexcept;
+  void mese_returns(const MeseRange<float>& peak, PixelResult& result,
+                    std::array<float, kMaxReturns>& phase) const noexcept;
   void mese_weights(const std::array<float, kMaxReturns>& mass, PixelResult& result) const noexcept;
   PixelResult solve_method(std::span<const Complex<float>> b) const noexcept;
   void confidence_tile(const std::array<std::span<const float>, kMaxSize>& re,
