@@ -48,8 +48,8 @@ float finite_or_zero(float v) noexcept {
   return std::isfinite(v) ? v : 0.0f;
 }
 
-/// The last guard of the house rule, nothing non-finite leaves the core (finish(), and the tile
-/// paths, which have no confidence left to compute per pixel).
+/// The last guard of the house rule, nothing non-finite leaves the core: solve_pixel's (finish());
+/// run()'s tile paths apply the same guard plane by plane in write_tile_output.
 void guard_finite(PixelResult& result) noexcept {
   result.range = finite_or_zero(result.range);
   result.amplitude = finite_or_zero(result.amplitude);
@@ -58,6 +58,14 @@ void guard_finite(PixelResult& result) noexcept {
   result.confidence = std::clamp(finite_or_zero(result.confidence), 0.0f, 1.0f);
   for (float& v : result.further_range) v = finite_or_zero(v);
   for (float& v : result.further_weight) v = finite_or_zero(v);
+}
+
+/// What adaptive adds to the decided model's result: the decision's status where the model's own
+/// is ok (e.g. invalid_measurement beyond noise, not repaired), and no confidence yet (the
+/// confidence pass runs after, see batch.hpp).
+void hand_over_decision(PixelStatus decision_status, PixelResult& r) noexcept {
+  if (r.status == PixelStatus::ok && decision_status != PixelStatus::ok) r.status = decision_status;
+  r.confidence = 0;
 }
 
 bool all_finite(std::span<const Complex<float>> b) noexcept {
@@ -419,30 +427,12 @@ std::span<const Complex<float>> gather_pixel(const std::array<std::span<const fl
   return std::span<const Complex<float>>(b.data(), size);
 }
 
-void write_output(const BatchOutputs& out, std::size_t p, const PixelResult& r) noexcept {
-  if (!out.range.empty()) out.range[p] = r.range;
-  if (!out.amplitude.empty()) out.amplitude[p] = r.amplitude;
-  if (!out.direct.empty()) out.direct[p] = r.direct;
-  if (!out.indirect.empty()) out.indirect[p] = r.indirect;
-  if (!out.returns.empty()) out.returns[p] = r.returns;
-  if (!out.confidence.empty()) out.confidence[p] = r.confidence;
-  if (!out.status.empty()) out.status[p] = static_cast<std::uint8_t>(r.status);
-  // Plane 0 is the first return (range, direct) where there is one; the further planes are 0
-  // beyond `returns` already (PixelResult's zero default, finish()'s guard).
-  const bool first = r.returns > 0;
-  if (!out.returns_range[0].empty()) out.returns_range[0][p] = first ? r.range : 0.0f;
-  if (!out.returns_weight[0].empty()) out.returns_weight[0][p] = first ? r.direct : 0.0f;
-  for (int k = 1; k < kMaxReturns; ++k) {
-    if (!out.returns_range[k].empty()) out.returns_range[k][p] = r.further_range[k - 1];
-    if (!out.returns_weight[k].empty()) out.returns_weight[k][p] = r.further_weight[k - 1];
-  }
-}
-
-/// write_output of guard_finite'ed results for the pixels start.. of a tile, one output plane at
-/// a time: the same values, but each plane's emptiness is tested once per tile instead of once
-/// per pixel, each loop is one store stream, and the finite guard runs inside it (vectorised)
-/// instead of per pixel (per pixel, 15 branches and 15 scattered stores were ≈ 7 % of the MESE
-/// path's time on the acceptance scenes).
+/// The outputs of the pixels start.. of a tile, one output plane at a time, with guard_finite's
+/// guard inside each loop (vectorised): each plane's emptiness is tested once per tile, each loop
+/// is one store stream (per pixel, 15 branches and 15 scattered stores were ≈ 7 % of the MESE
+/// path's time on the acceptance scenes). Plane 0 of the returns is the first return (range,
+/// direct) where there is one; the further planes are 0 beyond `returns` already (PixelResult's
+/// zero default).
 void write_tile_output(const BatchOutputs& out, std::size_t start,
                        std::span<const PixelResult> results) noexcept {
   const std::size_t count = results.size();
@@ -809,12 +799,8 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
         mese_tile_solve(re, im, re, im, tile_models, tile_shifted, tile_results);
       else
         mese_tile(re, im, tile_results);
-      for (std::size_t i = 0; i < count; ++i) {
-        PixelResult& r = results[i];
-        if (r.status == PixelStatus::ok && diffuse_decision_status[i] != PixelStatus::ok)
-          r.status = diffuse_decision_status[i];
-        r.confidence = 0;
-      }
+      for (std::size_t i = 0; i < count; ++i)
+        hand_over_decision(diffuse_decision_status[i], results[i]);
     } else if (diffuse > 0) {
       const std::span<PixelResult> dres(diffuse_results.data(), diffuse);
       // Compact the MESE pixels (SoA) and their models; diffuse_index[k] ≥ k, so in place.
@@ -855,18 +841,12 @@ void BatchSolver::run_adaptive(const MomentSpans& moments, std::size_t n,
 
 void BatchSolver::run_per_pixel(const MomentSpans& moments, std::size_t n,
                                 const BatchOutputs& out) const noexcept {
-  // naive, two_frequency, two_dirac: solve_pixel per pixel, confidence per tile (SIMD).
+  // naive, two_frequency, two_dirac: solve_pixel per pixel, confidence per tile (SIMD; a no-op
+  // when off), outputs and the finite guard per tile.
   constexpr std::size_t kTile = kMeseTilePixels;
   const int size = params_.m + 1;
   std::array<PixelResult, kTile> results;
   std::array<Complex<float>, kMaxSize> b{};
-  if (!params_.compute_confidence) {
-    // Nothing to batch: straight through, pixel by pixel.
-    const std::array<std::span<const float>, kMaxSize> re = moments.re, im = moments.im;
-    for (std::size_t p = 0; p < n; ++p)
-      write_output(out, p, solve_pixel(gather_pixel(re, im, size, p, b)));
-    return;
-  }
   for (std::size_t start = 0; start < n; start += kTile) {
     const std::size_t count = std::min(kTile, n - start);
     std::array<std::span<const float>, kMaxSize> re{}, im{};
@@ -1045,9 +1025,7 @@ PixelResult BatchSolver::adaptive_result(std::span<const Complex<float>> b,
       r = diffuse_result;
       break;
   }
-  if (r.status == PixelStatus::ok && decision.status != PixelStatus::ok)
-    r.status = decision.status;  // e.g. invalid_measurement beyond noise, not repaired
-  r.confidence = 0;              // no bounds per model yet (see batch.hpp)
+  hand_over_decision(decision.status, r);
   return r;
 }
 

@@ -48,8 +48,8 @@ inline constexpr int kLanes = 16;
 typedef float Vec __attribute__((vector_size(kLanes * sizeof(float))));
 typedef int Mask __attribute__((vector_size(kLanes * sizeof(int))));
 
-/// One pass of up to 16 pixels from `start` (count lanes in use; the rest are the unit-mass
-/// single-harmonic-free pixel b = (1, 0, …), positive definite, and not stored).
+/// One pass of up to 16 pixels from `start` (count lanes in use; the padding lanes hold
+/// b = (1, 0, …, 0), positive definite, and are not stored).
 template <int M>
 void christoffel_pass(const std::array<std::span<const float>, kMaxSize>& re,
                       const std::array<std::span<const float>, kMaxSize>& im,
