@@ -19,6 +19,7 @@ args:
   realtime: {default: true, description: "sleep to the rate (false: as fast as possible)"}
   threads: {default: 2, description: "sim: frames filled in parallel"}
   sim_nice: {default: 10, description: "sim: nice value of the frame workers: the camera stand-in yields the cores to the pipeline (0: normal priority)"}
+  sim_scheduling: {default: idle, description: "sim: frame workers' policy: idle (SCHED_IDLE, only cores the pipeline leaves idle) or normal (at sim_nice)"}
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic the sim follows"}
   # The capture plan (replaces the scene camera's capture: block; 0 / -1 / "" = the scene's). Record
   # the table with the same: tofpipe calibrate ... --order 3 --base-frequency-hz 23e6.
@@ -50,6 +51,7 @@ nodes:
       realtime: $(arg realtime)
       threads: $(arg threads)
       worker_nice: $(arg sim_nice)
+      worker_scheduling: $(arg sim_scheduling)
       plan_topic: $(arg plan_topic)
       base_frequency_hz: $(arg base_frequency_hz)
       order: $(arg order)

@@ -15,6 +15,7 @@ args:
   plan_topic: {default: /tofpipe/capture_plan, description: "CapturePlan topic to follow"}
   threads: {default: 2, description: "frames filled in parallel (one Simulator each)"}
   sim_nice: {default: 10, description: "nice value of the frame workers: the camera stand-in yields the cores to the pipeline (0: normal priority)"}
+  sim_scheduling: {default: idle, description: "frame workers' policy: idle (SCHED_IDLE, only cores the pipeline leaves idle) or normal (at sim_nice)"}
   # The capture plan of the launch file (replaces the scene camera's capture: block; 0 / -1 / ""
   # keep the scene's value). A CapturePlan on plan_topic overrides it while running.
   base_frequency_hz: {default: 0, description: "base frequency f [Hz] (0 = the scene's)"}
@@ -37,6 +38,7 @@ nodes:
       plan_topic: $(arg plan_topic)
       threads: $(arg threads)
       worker_nice: $(arg sim_nice)
+      worker_scheduling: $(arg sim_scheduling)
       base_frequency_hz: $(arg base_frequency_hz)
       order: $(arg order)
       exposure_s: $(arg exposure_s)

@@ -46,7 +46,7 @@ nodes:
       every_n: $(arg every_n)
       formats: $(arg formats)
     restart: on-failure
-    nice: 10  # a sink off the latency path: its encoder bursts yield the cores to the stages
+    scheduling: idle  # a sink off the latency path: its encoder bursts run on idle cores only
   - name: monitor
     type: monitor
     params:

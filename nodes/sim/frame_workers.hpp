@@ -5,10 +5,13 @@
 // two cores a frame may take up to 2 frame periods to fill, which is what lets the corner scene
 // (≈ 40 ms per frame on one core) run at 30 fps.
 //
-// Priority: the workers may run at a lower priority (a nice value, per thread on Linux): the sim
-// stands in for a camera, which costs the host no CPU, so its rendering should yield the cores to
-// calibration and range instead of delaying their frames (p99 latency). Frames are stamped at
-// publish by the main thread, which keeps its priority, so the render time is not latency.
+// Priority: the workers may run at a lower priority (SCHED_IDLE, or a nice value; both per thread
+// on Linux): the sim stands in for a camera, which costs the host no CPU, so its rendering should
+// yield the cores to calibration and range instead of delaying their frames (p99 latency). A nice
+// worker still takes its weighted share of a contended core (nice 10: ≈ 10 %); a SCHED_IDLE one
+// runs only while no normal thread wants the core, and each worker has two frame periods per
+// frame. Frames are stamped at publish by the main thread, which keeps its priority, so the render
+// time is not latency.
 //
 // Protocol (all under one mutex): the main thread assign()s a job to an idle worker, later
 // wait()s for it to be done, reads/publishes the messages, and assigns the next job. A worker
@@ -16,6 +19,8 @@
 // stamp) whenever the worker is idle or done.
 #pragma once
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -33,7 +38,9 @@ namespace tofpipe::nodes {
 class FrameWorkers {
  public:
   /// `nice` (0..19) is added to each worker thread's priority; 0 leaves it as it is.
-  explicit FrameWorkers(std::size_t count, int nice = 0) : slots_(count), nice_(nice) {
+  /// `idle_scheduling`: the workers run under SCHED_IDLE (then `nice` is moot).
+  explicit FrameWorkers(std::size_t count, int nice = 0, bool idle_scheduling = false)
+      : slots_(count), nice_(nice), idle_scheduling_(idle_scheduling) {
     for (std::size_t w = 0; w < count; ++w) {
       threads_.emplace_back([this, w] { loop(w); });
     }
@@ -86,6 +93,10 @@ class FrameWorkers {
     // own priority needs no privilege; should it fail anyway, the worker just runs at normal
     // priority (the frames are the same).
     if (nice_ != 0) (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice_);
+    if (idle_scheduling_) {
+      const sched_param param{};  // SCHED_IDLE takes priority 0
+      (void)pthread_setschedparam(pthread_self(), SCHED_IDLE, &param);
+    }
     while (true) {
       std::function<void()> job;
       {
@@ -117,6 +128,7 @@ class FrameWorkers {
   std::condition_variable done_;
   bool stop_ = false;
   int nice_ = 0;
+  bool idle_scheduling_ = false;
 };
 
 }  // namespace tofpipe::nodes

@@ -3,6 +3,8 @@
 #include "frame_workers.hpp"
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -32,6 +34,33 @@ TEST(FrameWorkers, WorkersRunAtTheRequestedNiceAndTheCallerKeepsItsOwn) {
     EXPECT_EQ(seen[w], want) << "worker " << w;
   }
   EXPECT_EQ(own_nice(), caller);
+}
+
+int own_policy() {
+  int policy = -1;
+  sched_param param{};
+  (void)pthread_getschedparam(pthread_self(), &policy, &param);
+  return policy;
+}
+
+TEST(FrameWorkers, IdleSchedulingPutsTheWorkersUnderSchedIdleAndTheCallerKeepsItsPolicy) {
+  const int caller = own_policy();
+  ASSERT_NE(caller, SCHED_IDLE);
+  FrameWorkers workers(2, 0, true);
+  int seen[2] = {-1, -1};
+  for (std::size_t w = 0; w < 2; ++w) workers.assign(w, [&seen, w] { seen[w] = own_policy(); });
+  for (std::size_t w = 0; w < 2; ++w) {
+    std::string error;
+    ASSERT_TRUE(workers.wait(w, error));
+    EXPECT_EQ(seen[w], SCHED_IDLE) << "worker " << w;
+  }
+  EXPECT_EQ(own_policy(), caller);
+  FrameWorkers normal(1);
+  int policy = -1;
+  normal.assign(0, [&policy] { policy = own_policy(); });
+  std::string error;
+  ASSERT_TRUE(normal.wait(0, error));
+  EXPECT_EQ(policy, caller);
 }
 
 TEST(FrameWorkers, NiceZeroLeavesThePriorityAndErrorsComeBack) {

@@ -85,7 +85,12 @@ int run(Node& node) {
   const auto worker_nice = node.declare<std::int64_t>(
       "worker_nice", 10, "", 0, 19,
       "nice value of the frame workers: the camera stand-in yields the cores to the pipeline "
-      "(frames are stamped at publish; 0 = normal priority)");
+      "(frames are stamped at publish; 0 = normal priority); moot under worker_scheduling idle");
+  const std::string worker_scheduling = node.declare_string(
+      "worker_scheduling", "idle",
+      "frame workers' policy: idle (SCHED_IDLE: they run only on cores the pipeline leaves idle) "
+      "or normal (with worker_nice)",
+      {"idle", "normal"});
   // The capture plan from the launch file: these replace the camera's `capture:` block of the
   // scene (0 / -1 / "" keep the scene's value); a CapturePlan topic still overrides them later.
   const double base_frequency_hz = node.declare<double>("base_frequency_hz", 0.0, "Hz", 0.0, 1e9,
@@ -224,8 +229,12 @@ int run(Node& node) {
   std::uint64_t published = 0;
   std::uint64_t dropped = 0;     // frames lost to loan failures (the pool is exhausted)
   std::uint64_t next_index = 0;  // the next frame index to hand to a worker
-  tofpipe::nodes::FrameWorkers workers(n, static_cast<int>(worker_nice));
-  node.log().info("{} frame workers at nice {}", n, worker_nice);
+  const bool idle_workers = worker_scheduling == "idle";
+  tofpipe::nodes::FrameWorkers workers(n, static_cast<int>(worker_nice), idle_workers);
+  if (idle_workers)
+    node.log().info("{} frame workers under SCHED_IDLE", n);
+  else
+    node.log().info("{} frame workers at nice {}", n, worker_nice);
 
   auto assign = [&](std::size_t w) {
     if (frames != 0 && next_index >= frames) return;

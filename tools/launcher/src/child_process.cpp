@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -17,8 +18,8 @@
 namespace tofpipe::launcher {
 
 ChildProcess spawn_child(const std::vector<std::string>& argv,
-                         const std::map<std::string, std::string, std::less<>>& extra_env,
-                         int nice) {
+                         const std::map<std::string, std::string, std::less<>>& extra_env, int nice,
+                         bool idle_scheduling) {
   if (argv.empty()) throw std::runtime_error("spawn_child: empty argv");
   int out_pipe[2];
   int err_pipe[2];
@@ -78,6 +79,10 @@ ChildProcess spawn_child(const std::vector<std::string>& argv,
     if (devnull >= 0) ::dup2(devnull, STDIN_FILENO);
     // Lowering one's own priority needs no privilege; every thread the node starts inherits it.
     if (nice != 0) (void)::setpriority(PRIO_PROCESS, 0, nice);
+    if (idle_scheduling) {
+      const sched_param param{};  // SCHED_IDLE takes priority 0
+      (void)::sched_setscheduler(0, SCHED_IDLE, &param);
+    }
     ::execve(args[0], args.data(), env.data());
     const char msg[] = "exec failed\n";
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, msg, sizeof msg - 1);

@@ -178,8 +178,9 @@ int parse_int_field(const FileScope& scope, const YAML::Node& node, std::string_
 
 NodeSpec parse_node(const FileScope& scope, const YAML::Node& entry) {
   if (!entry.IsMap()) fail(scope, entry, "each entry of 'nodes' must be a map with name and type");
-  require_keys(scope, entry, "a node",
-               {"name", "type", "params", "remap", "restart", "max_restarts", "nice", "env"});
+  require_keys(
+      scope, entry, "a node",
+      {"name", "type", "params", "remap", "restart", "max_restarts", "nice", "scheduling", "env"});
   NodeSpec spec;
   spec.origin = origin_of(scope, entry);
   if (!entry["type"]) fail(scope, entry, "node has no 'type' (the X of tofpipe_node_X)");
@@ -252,6 +253,14 @@ NodeSpec parse_node(const FileScope& scope, const YAML::Node& entry) {
   }
   if (const YAML::Node nice = entry["nice"])
     spec.nice = parse_int_field(scope, nice, "nice", 0, 19);
+  if (const YAML::Node scheduling = entry["scheduling"]) {
+    const std::string text = scalar(scope, scheduling, "scheduling");
+    if (text == "idle") {
+      spec.idle_scheduling = true;
+    } else if (text != "normal") {
+      fail(scope, scheduling, fmt::format("'scheduling' = '{}' must be normal or idle", text));
+    }
+  }
   return spec;
 }
 

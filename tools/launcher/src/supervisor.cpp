@@ -136,8 +136,9 @@ int Supervisor::run() {
   auto start = [&](std::size_t i) {
     Slot& slot = slots[i];
     try {
-      const ChildProcess child = spawn_child(node_command_line(*slot.node, false),
-                                             slot.node->spec.env, slot.node->spec.nice);
+      const ChildProcess child =
+          spawn_child(node_command_line(*slot.node, false), slot.node->spec.env,
+                      slot.node->spec.nice, slot.node->spec.idle_scheduling);
       slot.pid = child.pid;
       slot.out = Stream{child.stdout_fd, STDOUT_FILENO, {}};
       slot.err = Stream{child.stderr_fd, STDERR_FILENO, {}};

@@ -57,6 +57,7 @@ nodes:
     restart: always
     max_restarts: 3
     nice: 10
+    scheduling: idle
   - type: test_listener
     env: {TOFPIPE_LOG_LEVEL: debug}
 )");
@@ -73,8 +74,10 @@ nodes:
   EXPECT_EQ(talker.restart, RestartPolicy::always);
   EXPECT_EQ(talker.max_restarts, 3);
   EXPECT_EQ(talker.nice, 10);
+  EXPECT_TRUE(talker.idle_scheduling);
   const NodeSpec& listener = d.nodes[1];
   EXPECT_EQ(listener.nice, 0);                // default: the launcher's own priority
+  EXPECT_FALSE(listener.idle_scheduling);     // default: the normal policy
   EXPECT_EQ(listener.name, "test_listener");  // the name defaults to the type
   EXPECT_EQ(listener.restart, RestartPolicy::on_failure);
   EXPECT_EQ(listener.env.at("TOFPIPE_LOG_LEVEL"), "debug");
@@ -111,6 +114,8 @@ TEST_F(LaunchFileTest, BadFieldValuesNameTheField) {
                   "m.yaml:3:19: 'max_restarts' = 'lots' must be an integer");
   EXPECT_CONTAINS(error_of(write("p.yaml", "nodes:\n  - type: a\n    nice: 25\n")),
                   "p.yaml:3:11: 'nice' = '25'");
+  EXPECT_CONTAINS(error_of(write("s.yaml", "nodes:\n  - type: a\n    scheduling: lazy\n")),
+                  "s.yaml:3:17: 'scheduling' = 'lazy' must be normal or idle");
   EXPECT_CONTAINS(error_of(write("t.yaml", "nodes:\n  - name: a\n")),
                   "t.yaml:2:5: node has no 'type'");
   EXPECT_CONTAINS(error_of(write("n.yaml", "nodes:\n  - type: a\n    name: my-node\n")),

@@ -122,6 +122,20 @@ TEST_F(SupervisorTest, ANodesNiceIsAddedToItsPriorityAndOthersKeepTheLaunchers) 
   EXPECT_CONTAINS(output_, "[stage] niceness=" + std::to_string(own) + "\n");
 }
 
+TEST_F(SupervisorTest, AnIdleScheduledNodeRunsUnderSchedIdleAndOthersKeepTheNormalPolicy) {
+  // `chrt -p PID` (util-linux) prints "pid N's current scheduling policy: SCHED_…".
+  ResolvedNode writer = node("writer", "chrt -p $$", RestartPolicy::never);
+  writer.spec.idle_scheduling = true;
+  Supervisor s({writer, node("stage", "chrt -p $$", RestartPolicy::never)}, fast());
+  EXPECT_EQ(run(s), runtime::kExitOk);
+  EXPECT_CONTAINS(output_, "policy: SCHED_IDLE\n");
+  EXPECT_CONTAINS(output_, "policy: SCHED_OTHER\n");
+  // Each node's line carries its own tag.
+  EXPECT_NE(output_.find("[writer] pid"), std::string::npos) << output_;
+  const auto idle = output_.find("SCHED_IDLE");
+  EXPECT_EQ(output_.rfind("[writer]", idle), output_.rfind("[", idle)) << output_;
+}
+
 TEST_F(SupervisorTest, RestartsACrashedNodeWithExponentialBackoffThenGivesUp) {
   // Each run aborts at once: 1 start + max_restarts (3) restarts, then the launcher gives up.
   Supervisor s({node("crasher", "kill -ABRT $$", RestartPolicy::on_failure, 3)}, fast());

@@ -18,12 +18,14 @@ struct ChildProcess {
   int stderr_fd = -1;  ///< read end, non-blocking
 };
 
-/// Starts argv[0] (a path) with the extra environment, `nice` (0..19) added to its priority.
+/// Starts argv[0] (a path) with the extra environment, `nice` (0..19) added to its priority and,
+/// with `idle_scheduling`, under SCHED_IDLE (inherited by its threads; if the kernel refuses,
+/// the child keeps the normal policy).
 /// Throws std::runtime_error with errno text if pipe/fork fails; an exec failure shows as the
 /// child exiting with code 127.
 ChildProcess spawn_child(const std::vector<std::string>& argv,
                          const std::map<std::string, std::string, std::less<>>& extra_env,
-                         int nice = 0);
+                         int nice = 0, bool idle_scheduling = false);
 
 /// "exited with code 1", "killed by signal 6 (Aborted)".
 std::string describe_wait_status(int status);

@@ -15,6 +15,7 @@
 //       restart: on-failure           # never | on-failure (default) | always
 //       max_restarts: 5               # consecutive rapid failures before giving up
 //       nice: 10                      # lower priority 0..19 (default 0), e.g. file writers
+//       scheduling: idle              # normal (default) | idle: runs only on otherwise idle cores
 //       env: {TOFPIPE_LOG_LEVEL: debug}
 //
 // Substitutions (substitution.hpp) apply to every scalar. An included file sees the values its
@@ -47,6 +48,10 @@ struct NodeSpec {
   /// Added to the node's scheduling priority (nice 0..19) before it starts: nodes off the
   /// latency path (file writers) yield the cores to the pipeline stages.
   int nice = 0;
+  /// SCHED_IDLE (Linux) for the node and every thread it starts: it runs only when no
+  /// normal-priority thread wants the core, so it never delays a stage's frame; `nice` is then
+  /// moot. For sinks that may fall behind and drop (file writers), not for pipeline stages.
+  bool idle_scheduling = false;
 };
 
 struct LaunchDescription {
