@@ -37,6 +37,7 @@ args:
   out_dir: {default: $(dirname)/../build-run/output/mirror_wall, description: "file writer output folder"}
   every_n: {default: 30, description: "file writer: every n-th range frame"}
   formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}
+  writer_scheduling: {default: idle, description: "file writer: idle (SCHED_IDLE: only cores the stages leave idle) or normal"}
   interval_s: {default: 1, description: "monitor: statistics interval [s]"}
 include:
   - file: include/pipeline.yaml

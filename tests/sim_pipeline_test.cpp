@@ -324,14 +324,14 @@ class SimPipeline : public ::testing::Test {
     if (child == 0) subscriber_child(camera_, report_path, seconds + 4.0);
     for (int i = 0; i < 500 && read_text(report_path).find("ready") == std::string::npos; ++i)
       std::this_thread::sleep_for(10ms);
-    std::vector<std::string> args{"launch",
-                                  source_path("launch/sim.yaml"),
-                                  "--duration",
-                                  std::to_string(seconds),
-                                  "scene:=" + scene_path_,
-                                  "camera:=" + camera_,
-                                  "out_dir:=" + (dir_ / "out").string(),
-                                  "plan_topic:=/" + camera_ + "/plan"};
+    std::vector<std::string> args{"launch", source_path("launch/sim.yaml"), "--duration",
+                                  std::to_string(seconds), "scene:=" + scene_path_,
+                                  "camera:=" + camera_, "out_dir:=" + (dir_ / "out").string(),
+                                  "plan_topic:=/" + camera_ + "/plan",
+                                  // ctest runs tests side by side: on cores that are never idle
+                                  // for the few seconds of the run, SCHED_IDLE sim workers and
+                                  // file writer (the defaults) could starve.
+                                  "sim_scheduling:=normal", "writer_scheduling:=normal"};
     args.insert(args.end(), extra.begin(), extra.end());
     auto run = run_tofpipe(args, std::chrono::seconds(static_cast<int>(seconds) + 40));
     std::ofstream(report_path + ".stop") << "stop\n";

@@ -88,10 +88,13 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
   status_.assign(n, 0);
   valid_.assign(n, 0);
   weak_.assign(n, 0);
-  if (config.smoothing_sigma_px > 0) smoother_.prepare(width, height, config.smoothing_sigma_px);
   check_.assign(n, 0.0f);
   const std::uint32_t bands = std::min(config.threads, height);
+  // Slots 2j (Re b_j) and 2j + 1 (Im b_j) of the smoother's row pass (slot 1 stays unused).
+  if (config.smoothing_sigma_px > 0)
+    smoother_.prepare(width, height, config.smoothing_sigma_px, 2 * (m_ + 1), bands);
   bias_blocks_.assign(bands, FastBiasBlock{});
+  band_counts_.assign(bands, {});
   pool_.reset();
   if (bands > 1) pool_ = std::make_unique<BandPool>(bands);
   collected_ = 0;
@@ -102,7 +105,7 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
 
 PushResult CalibrationPipeline::push(const msgs::RawFrame& raw, msgs::MomentFrame& out) noexcept {
   if (!prepared_) return PushResult::size_mismatch;
-  switch (demodulator_.demodulate(raw, takes_[collected_])) {
+  switch (demodulator_.check(raw, takes_[collected_])) {
     case DemodulationResult::ok:
       break;
     case DemodulationResult::size_mismatch:
@@ -111,43 +114,54 @@ PushResult CalibrationPipeline::push(const msgs::RawFrame& raw, msgs::MomentFram
       return PushResult::plan_mismatch;
   }
   if (collected_ == 0) first_header_ = raw.header;
-  if (++collected_ < config_.takes) return PushResult::collecting;
+  raw_ = &raw;  // read by the band tasks of this call only
+  if (config_.takes > 1) {
+    // Every take is demodulated in bands as it arrives (the averaging needs all of them whole).
+    run_bands([](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
+      static_cast<CalibrationPipeline*>(self)->demodulate_band(band, bands);
+    });
+    if (++collected_ < config_.takes) return PushResult::collecting;
+  }
+  // One take: its demodulation runs in calibrate's first band pass (one hand-over fewer).
   collected_ = 0;
   calibrate(out);
   return PushResult::frame_ready;
 }
 
+void CalibrationPipeline::run_bands(BandPool::Task task) noexcept {
+  if (pool_)
+    pool_->run(task, this);
+  else
+    task(this, 0, 1);
+}
+
+void CalibrationPipeline::demodulate_band(std::uint32_t band, std::uint32_t bands) noexcept {
+  const MomentPlan& p = demodulator_.plan();
+  const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
+  const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
+  demodulator_.demodulate_pixels(*raw_, takes_[collected_], first, last);
+}
+
 void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   const MomentPlan& p = demodulator_.plan();
-  const std::size_t n = p.pixel_count();
   const bool estimated = config_.b0 == B0Mode::estimated;
   statistics_ = {};
-  // One take: nothing to reject or average (TakeAverager would copy it); use it in place.
-  const DemodulatedFrame* mean = &takes_[0];
+  // One take: nothing to reject or average (TakeAverager would copy it); use it in place (it is
+  // demodulated in calibrate_band). More takes: the averaging runs here, on the calling thread
+  // (its rejection is one decision over all pixels of every take).
+  mean_in_ = &takes_[0];
   if (config_.takes > 1) {
     averager_.average(takes_, mean_, statistics_.rejection);
-    mean = &mean_;
+    mean_in_ = &mean_;
   } else {
     statistics_.rejection = TakeRejection{};
     statistics_.rejection.takes = 1;
   }
-  const bool all_rejected = statistics_.rejection.all_rejected();
-  // σ²(b_0) of the mean over the K kept takes: Σ_t σ_t² / K² (the takes' noise is independent).
-  const float* variance = takes_[0].b0_variance.data();
-  if (config_.takes > 1 && !estimated && !all_rejected) {
-    float* v = mean_.b0_variance.data();
-    std::fill_n(v, n, 0.0f);
-    std::uint32_t kept = 0;
-    for (std::uint32_t t = 0; t < config_.takes; ++t) {
-      if (statistics_.rejection.rejected[t]) continue;
-      ++kept;
-      const float* vt = takes_[t].b0_variance.data();
-      for (std::size_t px = 0; px < n; ++px) v[px] += vt[px];
-    }
-    const float scale = 1.0f / (float(kept) * float(kept));
-    for (std::size_t px = 0; px < n; ++px) v[px] *= scale;
-    variance = v;
-  }
+  all_rejected_ = statistics_.rejection.all_rejected();
+  // σ²(b_0) of the mean of several takes is summed in calibrate_band into mean_.b0_variance.
+  variance_ = config_.takes > 1 && !estimated && !all_rejected_ ? mean_.b0_variance.data()
+                                                                : takes_[0].b0_variance.data();
+  smoothing_ = config_.smoothing_sigma_px > 0 && !all_rejected_;
 
   out.header = first_header_;
   out.header.sequence = output_sequence_++;
@@ -156,27 +170,79 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   out.m = m_;
   out.b0_source = estimated ? msgs::MomentFrame::B0_ESTIMATED : msgs::MomentFrame::B0_MEASURED;
   out.base_frequency_hz = p.base_frequency_hz;
-  float* re = out.moments_re.data();
-  float* im = out.moments_im.data();
-  std::uint8_t* status = status_.data();
+  out_ = &out;
+
+  // Row bands (BandPool: band 0 here, the others on the workers). The smoothing's column pass
+  // reads the row pass of the neighbouring bands' rows, so with smoothing the frame takes two
+  // runs (the pool's return is the barrier between them), without it one.
+  if (smoothing_) {
+    run_bands([](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
+      static_cast<CalibrationPipeline*>(self)->calibrate_band(band, bands);
+    });
+    run_bands([](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
+      static_cast<CalibrationPipeline*>(self)->finish_band(band, bands);
+    });
+  } else {
+    run_bands([](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
+      auto* pipeline = static_cast<CalibrationPipeline*>(self);
+      pipeline->calibrate_band(band, bands);
+      pipeline->finish_band(band, bands);
+    });
+  }
+  for (const auto& counts : band_counts_)
+    for (std::size_t s = 0; s < counts.size(); ++s) statistics_.status_counts[s] += counts[s];
+}
+
+void CalibrationPipeline::calibrate_band(std::uint32_t band, std::uint32_t bands) noexcept {
+  const MomentPlan& p = demodulator_.plan();
+  const std::size_t n = p.pixel_count();
+  const std::uint32_t y0 = BandPool::band_begin(p.height, band, bands);
+  const std::uint32_t y1 = BandPool::band_begin(p.height, band + 1, bands);
+  // Every pointer below starts at the band's first pixel; the loops run over its `count` pixels.
+  const std::size_t first = std::size_t(y0) * p.width;
+  const std::size_t count = std::size_t(y1 - y0) * p.width;
+  const bool estimated = config_.b0 == B0Mode::estimated;
+  const bool all_rejected = all_rejected_;
+  if (config_.takes == 1) demodulator_.demodulate_pixels(*raw_, takes_[0], first, first + count);
+
+  // σ²(b_0) of the mean over the K kept takes: Σ_t σ_t² / K² (the takes' noise is independent).
+  if (config_.takes > 1 && !estimated && !all_rejected) {
+    float* v = mean_.b0_variance.data() + first;
+    std::fill_n(v, count, 0.0f);
+    std::uint32_t kept = 0;
+    for (std::uint32_t t = 0; t < config_.takes; ++t) {
+      if (statistics_.rejection.rejected[t]) continue;
+      ++kept;
+      const float* vt = takes_[t].b0_variance.data() + first;
+      for (std::size_t px = 0; px < count; ++px) v[px] += vt[px];
+    }
+    const float scale = 1.0f / (float(kept) * float(kept));
+    for (std::size_t px = 0; px < count; ++px) v[px] *= scale;
+  }
+
+  float* re = out_->moments_re.data() + first;  // plane j at re + j·n
+  float* im = out_->moments_im.data() + first;
+  std::uint8_t* status = status_.data() + first;
+  std::uint8_t* valid = valid_.data() + first;
+  std::uint8_t* weak = weak_.data() + first;
   // check[px] = Σ (v − v) over the pixel's moments: 0 if all are finite, NaN otherwise (inf − inf
   // and NaN − NaN are NaN). Pure float, so the loops vectorise (isfinite does not).
-  float* check = check_.data();
-  const float* mre = mean->re.data();
-  const float* mim = mean->im.data();
-  const std::uint8_t* saturated = mean->saturated.data();
+  float* check = check_.data() + first;
+  const float* mre = mean_in_->re.data() + first;
+  const float* mim = mean_in_->im.data() + first;
+  const std::uint8_t* saturated = mean_in_->saturated.data() + first;
 
   // Step 3: divide by the table, plane by plane (each loop vectorises over pixels).
   if (estimated) {
-    std::fill_n(re, n, 0.0f);
-    std::fill_n(check, n, 0.0f);
+    std::fill_n(re, count, 0.0f);
+    std::fill_n(check, count, 0.0f);
   } else {
     // The no-signal test in the same pass: |b_0| < k·σ(b_0), compared before the division by
     // |c_0| (which scales both sides alike) and squared (no square root of the variance).
-    const float* inverse0 = inverse_re_.data();
+    const float* inverse0 = inverse_re_.data() + first;
+    const float* variance = variance_ + first;
     const float k2 = config_.no_signal_sigmas * config_.no_signal_sigmas;
-    std::uint8_t* weak = weak_.data();
-    for (std::size_t px = 0; px < n; ++px) {
+    for (std::size_t px = 0; px < count; ++px) {
       const float magnitude2 = mre[px] * mre[px] + mim[px] * mim[px];
       const float b0 = std::sqrt(magnitude2) * inverse0[px];
       re[px] = b0;
@@ -184,16 +250,16 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
       weak[px] = std::uint8_t(magnitude2 < k2 * variance[px]);
     }
   }
-  std::fill_n(im, n, 0.0f);
+  std::fill_n(im, count, 0.0f);
   for (std::uint32_t j = 1; j <= m_; ++j) {
     // b_j / c_j as b_j · (1/c_j), written out (std::complex division is the slow, inf-aware one).
     const float* br = mre + j * n;
     const float* bi = mim + j * n;
-    const float* cr = inverse_re_.data() + j * n;
-    const float* ci = inverse_im_.data() + j * n;
+    const float* cr = inverse_re_.data() + j * n + first;
+    const float* ci = inverse_im_.data() + j * n + first;
     float* ore = re + j * n;
     float* oim = im + j * n;
-    for (std::size_t px = 0; px < n; ++px) {
+    for (std::size_t px = 0; px < count; ++px) {
       const float out_re = br[px] * cr[px] - bi[px] * ci[px];
       const float out_im = br[px] * ci[px] + bi[px] * cr[px];
       ore[px] = out_re;
@@ -202,7 +268,7 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
     }
   }
   std::uint32_t zeroed = 0;  // pixels whose moments are written as 0 (non-finite or outlier)
-  for (std::size_t px = 0; px < n; ++px) {
+  for (std::size_t px = 0; px < count; ++px) {
     const bool bad = !(check[px] == 0.0f);
     std::uint8_t st = code(PixelStatus::ok);
     if (all_rejected)
@@ -211,55 +277,74 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
       st = code(PixelStatus::invalid_measurement);
     else if (saturated[px])
       st = code(PixelStatus::saturated);
-    else if (!estimated && weak_[px])
+    else if (!estimated && weak[px])
       st = code(PixelStatus::no_signal);
     zeroed += std::uint32_t(all_rejected || bad);
     status[px] = st;
-    valid_[px] = st == code(PixelStatus::ok);
+    valid[px] = st == code(PixelStatus::ok);
   }
   if (zeroed > 0)
-    for (std::size_t px = 0; px < n; ++px)
+    for (std::size_t px = 0; px < count; ++px)
       if (all_rejected || !(check[px] == 0.0f))
         for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
 
-  // Step 4: smoothing over the valid pixels (b_0 too when it was measured).
-  if (config_.smoothing_sigma_px > 0 && !all_rejected) {
-    smoother_.set_mask(valid_);
+  // Step 4, pass 1: the smoothing's row pass of the band's rows, over the valid pixels (b_0 too
+  // when it was measured).
+  if (smoothing_) {
+    smoother_.mask_rows(valid_.data(), y0, y1);
     for (std::uint32_t j = estimated ? 1 : 0; j <= m_; ++j) {
-      smoother_.smooth({re + j * n, n});
-      if (j > 0) smoother_.smooth({im + j * n, n});
+      smoother_.plane_rows(2 * j, out_->moments_re.data() + j * n, y0, y1, band);
+      if (j > 0) smoother_.plane_rows(2 * j + 1, out_->moments_im.data() + j * n, y0, y1, band);
+    }
+  }
+}
+
+void CalibrationPipeline::finish_band(std::uint32_t band, std::uint32_t bands) noexcept {
+  const MomentPlan& p = demodulator_.plan();
+  const std::size_t n = p.pixel_count();
+  const std::uint32_t y0 = BandPool::band_begin(p.height, band, bands);
+  const std::uint32_t y1 = BandPool::band_begin(p.height, band + 1, bands);
+  const std::size_t first = std::size_t(y0) * p.width;
+  const std::size_t count = std::size_t(y1 - y0) * p.width;
+  const bool estimated = config_.b0 == B0Mode::estimated;
+  float* re_planes = out_->moments_re.data();
+  float* im_planes = out_->moments_im.data();
+
+  // Step 4, pass 2: the column pass (reads the neighbouring bands' row passes of up to r rows).
+  if (smoothing_) {
+    smoother_.normaliser_rows(y0, y1);
+    for (std::uint32_t j = estimated ? 1 : 0; j <= m_; ++j) {
+      smoother_.finish_rows(2 * j, re_planes + j * n, y0, y1, band);
+      if (j > 0) smoother_.finish_rows(2 * j + 1, im_planes + j * n, y0, y1, band);
     }
   }
 
-  // Steps 5–6 in row bands (BandPool: band 0 here, the others on the workers). Every pixel's
-  // result depends on that pixel only (fast_bias lanes are independent), so the output is the
-  // same bit for bit for any number of bands.
-  frame_re_ = re;
-  frame_im_ = im;
-  if (pool_)
-    pool_->run(
-        [](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
-          static_cast<CalibrationPipeline*>(self)->bias_band(band, bands);
-        },
-        this);
-  else
-    bias_band(0, 1);
+  // Steps 5–6: every pixel's result depends on that pixel only (fast_bias lanes are
+  // independent).
+  bias_band(band, bands);
 
   // Step 7: the output statuses and the last NaN guard (smoothing and biasing of finite values
   // stay finite; this catches overflow).
-  std::fill_n(check, n, 0.0f);
+  float* re = re_planes + first;
+  float* im = im_planes + first;
+  float* check = check_.data() + first;
+  std::uint8_t* status = status_.data() + first;
+  std::uint8_t* out_status = out_->status.data() + first;
+  std::fill_n(check, count, 0.0f);
   for (std::uint32_t j = 0; j <= m_; ++j) {
     const float* r = re + j * n;
     const float* i = im + j * n;
-    for (std::size_t px = 0; px < n; ++px) check[px] += (r[px] - r[px]) + (i[px] - i[px]);
+    for (std::size_t px = 0; px < count; ++px) check[px] += (r[px] - r[px]) + (i[px] - i[px]);
   }
-  for (std::size_t px = 0; px < n; ++px) {
+  auto& counts = band_counts_[band];
+  counts.fill(0);
+  for (std::size_t px = 0; px < count; ++px) {
     if (!(check[px] == 0.0f)) {
       for (std::uint32_t j = 0; j <= m_; ++j) re[j * n + px] = im[j * n + px] = 0;
       status[px] = code(PixelStatus::invalid_measurement);
     }
-    out.status[px] = status[px];
-    ++statistics_.status_counts[status[px]];
+    out_status[px] = status[px];
+    ++counts[status[px]];
   }
 }
 
@@ -267,8 +352,8 @@ void CalibrationPipeline::bias_band(std::uint32_t band, std::uint32_t bands) noe
   const MomentPlan& p = demodulator_.plan();
   const std::size_t n = p.pixel_count();
   const bool estimated = config_.b0 == B0Mode::estimated;
-  float* re = frame_re_;
-  float* im = frame_im_;
+  float* re = out_->moments_re.data();
+  float* im = out_->moments_im.data();
   std::uint8_t* status = status_.data();
   const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
   const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;

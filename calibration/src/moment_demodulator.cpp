@@ -46,8 +46,8 @@ void MomentDemodulator::prepare(const msgs::RawFrame& layout, const SensorNoise&
   prepare(std::span(layout.quads.data(), layout.quad_count), layout.width, layout.height, noise);
 }
 
-DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
-                                                 DemodulatedFrame& out) const noexcept {
+DemodulationResult MomentDemodulator::check(const msgs::RawFrame& raw,
+                                            const DemodulatedFrame& out) const noexcept {
   if (!prepared_ || raw.width != plan_.width || raw.height != plan_.height ||
       out.width != plan_.width || out.height != plan_.height || out.m != plan_.m ||
       out.re.size() != (plan_.m + 1) * plan_.pixel_count() ||
@@ -56,17 +56,31 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
   if (raw.quad_count > raw.quads.size() ||
       !matches_plan(plan_, std::span(raw.quads.data(), raw.quad_count)))
     return DemodulationResult::plan_mismatch;
+  return DemodulationResult::ok;
+}
 
+DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
+                                                 DemodulatedFrame& out) const noexcept {
+  const DemodulationResult result = check(raw, out);
+  if (result == DemodulationResult::ok) demodulate_pixels(raw, out, 0, plan_.pixel_count());
+  return result;
+}
+
+void MomentDemodulator::demodulate_pixels(const msgs::RawFrame& raw, DemodulatedFrame& out,
+                                          std::size_t first, std::size_t last) const noexcept {
+  // Planes are n pixels apart; every pointer below starts at pixel `first` and the loops run
+  // over the range's `count` pixels.
   const std::size_t n = plan_.pixel_count();
-  const std::uint16_t* images = raw.quad_images.data();
+  const std::size_t count = last - first;
+  const std::uint16_t* images = raw.quad_images.data() + first;
   const auto image = [&](std::uint32_t q) { return images + std::size_t(q) * n; };
   const std::uint32_t saturation = raw.saturation_level;
-  float* ambient = out.ambient.data();
-  std::uint8_t* saturated = out.saturated.data();
-  float* variance = out.b0_variance.data();
-  std::fill_n(ambient, n, 0.0f);
-  std::fill_n(saturated, n, std::uint8_t{0});
-  std::fill_n(variance, n, 0.0f);
+  float* ambient = out.ambient.data() + first;
+  std::uint8_t* saturated = out.saturated.data() + first;
+  float* variance = out.b0_variance.data() + first;
+  std::fill_n(ambient, count, 0.0f);
+  std::fill_n(saturated, count, std::uint8_t{0});
+  std::fill_n(variance, count, 0.0f);
   // Noise model (SensorNoise): var(q) = (q − black)/g + σ_read² [DN²]. The shot part is
   // accumulated over the buckets without clipping (q − black is an unbiased estimate of the signal
   // even where read noise makes it negative) and the sum clipped at 0; the read part is the same
@@ -78,16 +92,16 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
 
   const auto mark_saturated = [&](std::uint32_t q) {
     const std::uint16_t* in = image(q);
-    for (std::size_t p = 0; p < n; ++p) saturated[p] |= std::uint8_t(in[p] >= saturation);
+    for (std::size_t p = 0; p < count; ++p) saturated[p] |= std::uint8_t(in[p] >= saturation);
   };
 
   // Least-squares groups: x = P·i accumulated quad by quad (vectorises over pixels).
   int ambient_terms = 0;
   for (std::uint32_t j = 0; j <= plan_.m; ++j) {
-    float* re = out.re.data() + j * n;
-    float* im = out.im.data() + j * n;
-    std::fill_n(re, n, 0.0f);
-    std::fill_n(im, n, 0.0f);
+    float* re = out.re.data() + j * n + first;
+    float* im = out.im.data() + j * n + first;
+    std::fill_n(re, count, 0.0f);
+    std::fill_n(im, count, 0.0f);
     const FrequencyGroup& g = plan_.groups[j];
     if (g.quads.empty()) continue;
     ++ambient_terms;
@@ -101,7 +115,7 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
         const float w2 = 0.5f * (wr * wr + wi * wi);
         const float shot_weight = w2 * inv_gain;
         read_weight += w2;
-        for (std::size_t p = 0; p < n; ++p) {
+        for (std::size_t p = 0; p < count; ++p) {
           const float v = float(in[p]);
           ambient[p] += wa * v;
           re[p] += wr * v;
@@ -112,7 +126,7 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
         continue;
       }
       // One pass per quad image: the weighted sums and the saturation mark.
-      for (std::size_t p = 0; p < n; ++p) {
+      for (std::size_t p = 0; p < count; ++p) {
         const float v = float(in[p]);
         ambient[p] += wa * v;
         re[p] += wr * v;
@@ -122,16 +136,16 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
     }
     if (j == 0) {
       const float read_part = read_weight * read_var;
-      for (std::size_t p = 0; p < n; ++p) variance[p] = std::max(variance[p], 0.0f) + read_part;
+      for (std::size_t p = 0; p < count; ++p) variance[p] = std::max(variance[p], 0.0f) + read_part;
     }
   }
   if (plan_.zeroth == ZerothMoment::unmodulated) {
     // b_0 ∝ (light on) − (light off): ambient and DC cancel (seed 000 Sec. 4.3 best practice).
     const std::uint16_t* on = image(plan_.light_on_quad);
     const std::uint16_t* off = image(plan_.light_off_quad);
-    float* re = out.re.data();
+    float* re = out.re.data() + first;
     // b_0 is real here: its variance is var(on) + var(off).
-    for (std::size_t p = 0; p < n; ++p) {
+    for (std::size_t p = 0; p < count; ++p) {
       const float v_on = float(on[p]), v_off = float(off[p]);
       re[p] = v_on - v_off;
       ambient[p] += v_off;
@@ -142,8 +156,7 @@ DemodulationResult MomentDemodulator::demodulate(const msgs::RawFrame& raw,
     mark_saturated(plan_.light_off_quad);
   }
   const float inv_terms = 1.0f / float(std::max(ambient_terms, 1));
-  for (std::size_t p = 0; p < n; ++p) ambient[p] *= inv_terms;
-  return DemodulationResult::ok;
+  for (std::size_t p = 0; p < count; ++p) ambient[p] *= inv_terms;
 }
 
 }  // namespace tofpipe::calibration

@@ -16,6 +16,7 @@ args:
   out_dir: {default: $(dirname)/../../build-run/output, description: "where the file writer writes"}
   every_n: {default: 30, description: "file writer: write every n-th range frame"}
   formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}
+  writer_scheduling: {default: idle, description: "file writer: idle (SCHED_IDLE: only cores the stages leave idle) or normal"}
   interval_s: {default: 1, description: "monitor: statistics interval [s]"}
 nodes:
   - name: calibration
@@ -46,7 +47,7 @@ nodes:
       every_n: $(arg every_n)
       formats: $(arg formats)
     restart: on-failure
-    scheduling: idle  # a sink off the latency path: its encoder bursts run on idle cores only
+    scheduling: $(arg writer_scheduling)  # a sink off the latency path: its encoder bursts run on idle cores
   - name: monitor
     type: monitor
     params:

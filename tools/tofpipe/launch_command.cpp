@@ -87,6 +87,8 @@ void print_graph(const std::vector<launcher::ResolvedNode>& nodes,
                node.spec.type, node.spec.origin.to_string(), launcher::to_string(node.spec.restart),
                node.spec.max_restarts);
     fmt::print("  executable {}\n", node.executable);
+    if (node.spec.nice != 0) fmt::print("  nice {}\n", node.spec.nice);
+    if (node.spec.idle_scheduling) fmt::print("  scheduling idle\n");
     for (const auto& [key, raw] : node.spec.params) {
       fmt::print("  param {} = {}\n", key, raw.text);
     }

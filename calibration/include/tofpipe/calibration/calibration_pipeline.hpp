@@ -60,7 +60,8 @@ struct CalibrationConfig {
   float conversion_gain_e_per_dn = 5.0f;  ///< [e/DN], > 0
   float read_noise_electrons = 6.0f;      ///< RMS [e], ≥ 0
   float black_level_dn = 64.0f;           ///< ADC offset of the raw buckets [DN], ≥ 0
-  /// Threads for the biasing step (row bands; 1 = the caller's only). Same output for any value.
+  /// Threads for the per-pixel work (row bands of every step but the take averaging; 1 = the
+  /// caller's only). Same output, bit for bit, for any value.
   std::uint32_t threads = 1;
 };
 
@@ -103,6 +104,18 @@ class CalibrationPipeline {
 
  private:
   void calibrate(msgs::MomentFrame& out) noexcept;
+  // task(this, b, bands) for every row band: on the BandPool, or here when there is one band.
+  void run_bands(BandPool::Task task) noexcept;
+  // The per-band parts of a frame (rows [first, last) of the band; each writes only its own
+  // pixels, and reads other rows only of data finished before its run, so any number of bands
+  // gives the same bits):
+  // demodulation of take collected_ (takes > 1: one run per take, in push);
+  void demodulate_band(std::uint32_t band, std::uint32_t bands) noexcept;
+  // steps 1 (takes == 1: the demodulation), the σ²(b_0) of the mean, 3 (table, no-signal test,
+  // status) and the row pass of step 4 (smoothing);
+  void calibrate_band(std::uint32_t band, std::uint32_t bands) noexcept;
+  // the column pass of step 4, steps 5–6 (bias_band) and 7 (the last check, statuses, counts).
+  void finish_band(std::uint32_t band, std::uint32_t bands) noexcept;
   // Steps 5–6 (b_0 estimate, no-signal test, biasing) for the pixels of one row band.
   void bias_band(std::uint32_t band, std::uint32_t bands) noexcept;
 
@@ -120,9 +133,16 @@ class CalibrationPipeline {
   std::vector<std::uint8_t> weak_;          // per pixel: measured |b_0| < k·σ(b_0) (scratch)
   std::vector<float> check_;                // per pixel: 0 iff its moments are finite (scratch)
   std::vector<FastBiasBlock> bias_blocks_;  // one per band
-  std::unique_ptr<BandPool> pool_;          // threads > 1
-  float* frame_re_ = nullptr;               // the output frame's planes during calibrate()
-  float* frame_im_ = nullptr;
+  // Status counts per band (summed after the run: the statistics stay exact for any split).
+  std::vector<decltype(FrameStatistics::status_counts)> band_counts_;
+  std::unique_ptr<BandPool> pool_;  // threads > 1
+  // The frame in flight, for the band tasks: set by push() / calibrate() before each run.
+  const msgs::RawFrame* raw_ = nullptr;
+  msgs::MomentFrame* out_ = nullptr;
+  const DemodulatedFrame* mean_in_ = nullptr;  // takes_[0] (one take) or mean_
+  const float* variance_ = nullptr;            // σ²(b_0) per pixel of *mean_in_
+  bool all_rejected_ = false;
+  bool smoothing_ = false;  // step 4 runs on this frame (a second run: its column pass)
   std::uint32_t m_ = 0;
   std::uint32_t collected_ = 0;
   std::uint64_t output_sequence_ = 0;

@@ -72,8 +72,17 @@ class MomentDemodulator {
   void prepare(const msgs::RawFrame& layout, const SensorNoise& noise = {});
 
   /// Demodulates one raw frame into `out` (which must be allocated for the plan's size and m).
-  /// noexcept, allocation-free.
+  /// noexcept, allocation-free. Same as check() and then demodulate_pixels() of every pixel.
   DemodulationResult demodulate(const msgs::RawFrame& raw, DemodulatedFrame& out) const noexcept;
+
+  /// The size and plan checks of demodulate() alone; touches nothing.
+  DemodulationResult check(const msgs::RawFrame& raw, const DemodulatedFrame& out) const noexcept;
+  /// The pixel work of demodulate() for pixels [first, last) only, of a frame that passed check()
+  /// (last ≤ pixel count). Every pixel's outputs depend on its own buckets only, so disjoint
+  /// ranges may run concurrently (the calibration node's row bands) and any split gives the
+  /// same bits as demodulate(). noexcept, allocation-free.
+  void demodulate_pixels(const msgs::RawFrame& raw, DemodulatedFrame& out, std::size_t first,
+                         std::size_t last) const noexcept;
 
   const MomentPlan& plan() const noexcept { return plan_; }
   const SensorNoise& noise() const noexcept { return noise_; }
