@@ -9,9 +9,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <cstring>
-
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
 
 #include "../../core/tests/allocation_counter.hpp"
 #include "synthetic_buckets.hpp"
@@ -34,8 +35,10 @@ struct Sensor {
 };
 
 // Records the table the way `tofpipe calibrate` will: N takes of the calibration setup.
-Sensor make_sensor(ZerothMoment zeroth, std::vector<double> phases = {}) {
+Sensor make_sensor(ZerothMoment zeroth, std::vector<double> phases = {}, std::uint32_t width = kW,
+                   std::uint32_t height = kH) {
   Sensor s;
+  s.calibration = testing::SyntheticScene(width, height);
   s.quads = testing::make_plan(kM, kBaseHz, zeroth, 0.9e6, phases);
   s.calibration.random_gains(2024, 0.5, 0.7, 1.3);
   for (std::size_t p = 0; p < s.calibration.pixels(); ++p) {
@@ -43,12 +46,12 @@ Sensor make_sensor(ZerothMoment zeroth, std::vector<double> phases = {}) {
     s.calibration.ambient[p] = 20000.0;
   }
   MomentDemodulator demodulator;
-  demodulator.prepare(s.quads, kW, kH);
+  demodulator.prepare(s.quads, width, height);
   auto raw = testing::make_raw();
   testing::render(s.calibration, s.quads, *raw);
   std::vector<DemodulatedFrame> takes(4);
   for (auto& t : takes) {
-    t.allocate(kW, kH, kM);
+    t.allocate(width, height, kM);
     EXPECT_EQ(demodulator.demodulate(*raw, t), DemodulationResult::ok);
   }
   s.table = CalibrationTable::record(demodulator.plan(), takes,
@@ -309,25 +312,103 @@ TEST(CalibrationPipeline, AnyNumberOfThreadsGivesTheSameBits) {
   }
 }
 
+// The whole frame in row bands (demodulation, table, no-signal test, statuses, both smoothing
+// passes, biasing, the last check and the statistics): the same bits for 1, 2 and 3 bands, on a
+// frame whose width (19) puts the band borders off any vector alignment, with saturated, dark and
+// indefinite pixels at and beside the borders, one glitched take of four, and the output frame's
+// memory full of NaN before every push (a loaned sample holds anything).
+TEST(CalibrationPipeline, TheWholeFrameIsTheSameBitsForAnyNumberOfBands) {
+  constexpr std::uint32_t w = 19, h = 13;
+  constexpr std::size_t n = std::size_t(w) * h;
+  for (const B0Mode b0 : {B0Mode::measured, B0Mode::estimated}) {
+    const Sensor s = make_sensor(
+        b0 == B0Mode::estimated ? ZerothMoment::estimated : ZerothMoment::low_frequency, {}, w, h);
+    auto scene = make_scene(s, 3);
+    // Band borders: rows 6 (2 bands), 4 and 8 (3 bands).
+    for (std::size_t p : {6 * w, 6 * w + 1, 4 * w + 18}) scene.ambient[p] = 64000.0;  // saturated
+    for (std::size_t p : {4 * w, 8 * w - 1, 8 * w + 5}) scene.returns[p] = {};        // no light
+    for (std::size_t p : {6 * w - 1, 6 * w + 2, 8 * w, 3 * w + 7})
+      scene.gain[p][0] *= 0.3;  // b_0 reads 30 % of the truth: indefinite (Prop. 1)
+    for (const std::uint32_t takes : {1u, 4u})
+      for (const float sigma : {0.0f, 0.6f})
+        for (const bool bias : {true, false}) {
+          std::vector<Output> outputs;
+          std::vector<FrameStatistics> statistics;
+          for (const std::uint32_t threads : {1u, 2u, 3u}) {
+            CalibrationConfig config = config_for(b0, takes);
+            config.smoothing_sigma_px = sigma;
+            config.apply_bias = bias;
+            config.threads = threads;
+            CalibrationPipeline pipeline;
+            pipeline.prepare(config, s.table, s.quads, w, h);
+            Output out;
+            auto raw = testing::make_raw();
+            for (std::uint32_t t = 0; t < takes; ++t) {
+              testing::render(scene, s.quads, *raw, t == 2 ? 1e-9 : 0.0);
+              out.frame->moments_re.fill(std::numeric_limits<float>::quiet_NaN());
+              out.frame->moments_im.fill(std::numeric_limits<float>::quiet_NaN());
+              out.frame->status.fill(0xff);
+              pipeline.push(*raw, *out.frame);
+            }
+            statistics.push_back(pipeline.last_statistics());
+            outputs.push_back(std::move(out));
+          }
+          const std::string what = "b0 " + std::to_string(int(b0)) + " takes " +
+                                   std::to_string(takes) + " sigma " + std::to_string(sigma) +
+                                   " bias " + std::to_string(bias);
+          const auto& a = *outputs[0].frame;
+          ASSERT_TRUE(all_finite(outputs[0])) << what;
+          // The statistics are the output's statuses, counted.
+          std::array<std::uint32_t, 11> counts{};
+          for (std::size_t p = 0; p < n; ++p) ++counts.at(a.status[p]);
+          EXPECT_EQ(counts, statistics[0].status_counts) << what;
+          EXPECT_EQ(statistics[0].count(PixelStatus::saturated), 3u) << what;
+          // The band-parallel biasing really ran (an estimated b_0 is never indefinite).
+          if (bias || b0 == B0Mode::measured) {
+            EXPECT_GT(
+                statistics[0].count(bias ? PixelStatus::biased : PixelStatus::invalid_measurement),
+                0u)
+                << what;
+          }
+          if (takes == 4) {
+            EXPECT_TRUE(statistics[0].rejection.rejected[2]) << what;
+          }
+          for (std::size_t k = 1; k < outputs.size(); ++k) {
+            const auto& b = *outputs[k].frame;
+            EXPECT_EQ(std::memcmp(a.status.data(), b.status.data(), n), 0) << what << " " << k;
+            EXPECT_EQ(std::memcmp(a.moments_re.data(), b.moments_re.data(), (kM + 1) * n * 4), 0)
+                << what << " " << k;
+            EXPECT_EQ(std::memcmp(a.moments_im.data(), b.moments_im.data(), (kM + 1) * n * 4), 0)
+                << what << " " << k;
+            EXPECT_EQ(statistics[k].status_counts, statistics[0].status_counts) << what << " " << k;
+            EXPECT_EQ(statistics[k].rejection.rejected, statistics[0].rejection.rejected) << what;
+          }
+        }
+  }
+}
+
 TEST(CalibrationPipeline, PushAllocatesNothing) {
   const Sensor s = make_sensor(ZerothMoment::low_frequency);
   const auto scene = make_scene(s, 3);
-  CalibrationConfig config = config_for(B0Mode::measured, 3);
-  config.smoothing_sigma_px = 0.6f;
-  config.threads = 2;  // the band workers are started in prepare, not per frame
-  CalibrationPipeline pipeline;
-  pipeline.prepare(config, s.table, s.quads, kW, kH);
-  auto raw = testing::make_raw();
-  testing::render(scene, s.quads, *raw);
-  auto out = std::make_unique<msgs::MomentFrame>();
-  int frames = 0;
-  g_allocations = 0;
-  g_count_allocations = true;
-  for (int t = 0; t < 9; ++t) frames += pipeline.push(*raw, *out) == PushResult::frame_ready;
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
-  EXPECT_EQ(frames, 3);
-  EXPECT_EQ(out->header.sequence, 2u);
+  // One take (demodulated inside the frame's band pass) and three (demodulated per push).
+  for (const std::uint32_t takes : {1u, 3u}) {
+    CalibrationConfig config = config_for(B0Mode::measured, takes);
+    config.smoothing_sigma_px = 0.6f;
+    config.threads = 2;  // the band workers are started in prepare, not per frame
+    CalibrationPipeline pipeline;
+    pipeline.prepare(config, s.table, s.quads, kW, kH);
+    auto raw = testing::make_raw();
+    testing::render(scene, s.quads, *raw);
+    auto out = std::make_unique<msgs::MomentFrame>();
+    int frames = 0;
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (int t = 0; t < 9; ++t) frames += pipeline.push(*raw, *out) == PushResult::frame_ready;
+    g_count_allocations = false;
+    EXPECT_EQ(g_allocations.load(), 0) << takes;
+    EXPECT_EQ(frames, int(9 / takes)) << takes;
+    EXPECT_EQ(out->header.sequence, 9 / takes - 1) << takes;
+  }
 }
 
 TEST(CalibrationPipeline, MismatchedFramesAreRefusedNotProcessed) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -79,11 +80,56 @@ TEST(GaussianSmoothing, InvalidPixelsNeitherContributeNorChange) {
     }
 }
 
+// The banded passes (the calibration node's row bands): for 1..5 bands, rows split as BandPool
+// splits them, the passes of all bands then the second passes give the same bits as set_mask +
+// smooth on the whole plane — also for wide kernels whose halo spans more than one band — and
+// leave invalid pixels (NaN here) as they were.
+TEST(GaussianSmoothing, RowBandsGiveTheSameBitsAsTheWholePlane) {
+  constexpr std::uint32_t w = 23, h = 17;
+  std::vector<std::uint8_t> mask(w * h, 1);
+  mask[5] = mask[3 * w + 7] = mask[8 * w] = mask[8 * w + 1] = mask[w * h - 1] = 0;
+  std::vector<float> a(w * h), b(w * h);
+  for (std::uint32_t p = 0; p < w * h; ++p) {
+    a[p] = std::sin(0.37f * float(p)) * 100.0f + float(p % w);
+    b[p] = std::cos(0.11f * float(p)) * 10.0f - float(p / w);
+  }
+  a[3 * w + 7] = b[8 * w] = std::numeric_limits<float>::quiet_NaN();  // invalid: anything
+  for (float sigma : {0.6f, 2.0f}) {
+    GaussianSmoother whole;
+    whole.prepare(w, h, sigma);
+    ASSERT_TRUE(whole.set_mask(mask));
+    auto ra = a, rb = b;
+    ASSERT_TRUE(whole.smooth(ra));
+    ASSERT_TRUE(whole.smooth(rb));
+    for (std::uint32_t bands = 1; bands <= 5; ++bands) {
+      GaussianSmoother s;
+      s.prepare(w, h, sigma, 2, bands);
+      auto pa = a, pb = b;
+      const auto row = [&](std::uint32_t band) { return std::uint32_t(h * band / bands); };
+      for (std::uint32_t band = 0; band < bands; ++band) {
+        s.mask_rows(mask.data(), row(band), row(band + 1));
+        s.plane_rows(0, pa.data(), row(band), row(band + 1), band);
+        s.plane_rows(1, pb.data(), row(band), row(band + 1), band);
+      }
+      for (std::uint32_t band = bands; band-- > 0;) {  // in reverse: no band order assumed
+        s.normaliser_rows(row(band), row(band + 1));
+        s.finish_rows(0, pa.data(), row(band), row(band + 1), band);
+        s.finish_rows(1, pb.data(), row(band), row(band + 1), band);
+      }
+      EXPECT_EQ(std::memcmp(pa.data(), ra.data(), pa.size() * 4), 0) << sigma << " " << bands;
+      EXPECT_EQ(std::memcmp(pb.data(), rb.data(), pb.size() * 4), 0) << sigma << " " << bands;
+      EXPECT_TRUE(std::isnan(pa[3 * w + 7]) && std::isnan(pb[8 * w]));
+    }
+  }
+}
+
 TEST(GaussianSmoothing, BadSigmaAndSizes) {
   GaussianSmoother s;
   EXPECT_THROW(s.prepare(8, 8, 0.0f), std::invalid_argument);
   EXPECT_THROW(s.prepare(8, 8, std::numeric_limits<float>::quiet_NaN()), std::invalid_argument);
   EXPECT_THROW(s.prepare(0, 8, 1.0f), std::invalid_argument);
+  EXPECT_THROW(s.prepare(8, 8, 1.0f, 0, 1), std::invalid_argument);
+  EXPECT_THROW(s.prepare(8, 8, 1.0f, 1, 0), std::invalid_argument);
   s.prepare(8, 8, 1.0f);
   std::vector<std::uint8_t> mask(10, 1);
   EXPECT_FALSE(s.set_mask(mask));

@@ -255,5 +255,41 @@ TEST(MomentDemodulator, SaturationMaskAndMismatches) {
   EXPECT_EQ(demodulator.demodulate(*raw, wrong), DemodulationResult::size_mismatch);
 }
 
+// demodulate_pixels over any split of the pixels (the calibration node's row bands; here odd
+// ranges that start off any vector alignment) writes the same bits as demodulate, in every
+// output (moments, ambient, saturation, σ²(b_0)), for each b_0 mode.
+TEST(MomentDemodulator, PixelRangesGiveTheSameBitsAsTheWholeFrame) {
+  for (const auto zeroth :
+       {ZerothMoment::low_frequency, ZerothMoment::unmodulated, ZerothMoment::estimated}) {
+    const auto quads = testing::make_plan(3, 20e6, zeroth);
+    testing::SyntheticScene scene(37, 5);
+    scene.random_gains(11);
+    for (std::size_t p = 0; p < scene.pixels(); ++p) {
+      scene.returns[p] = {{2.0 + 0.07 * double(p), 900.0 + double(p % 13)}};
+      scene.ambient[p] = 800.0 + 3.0 * double(p % 17);
+    }
+    scene.ambient[40] = 5000.0;  // saturated on a 12-bit ADC
+    auto raw = testing::make_raw();
+    testing::render(scene, quads, *raw, 0, 4095);
+    MomentDemodulator demodulator;
+    demodulator.prepare(*raw);
+    DemodulatedFrame whole, split;
+    whole.allocate(37, 5, 3);
+    split.allocate(37, 5, 3);
+    ASSERT_EQ(demodulator.demodulate(*raw, whole), DemodulationResult::ok);
+    ASSERT_EQ(demodulator.check(*raw, split), DemodulationResult::ok);
+    const std::size_t n = scene.pixels();
+    for (const auto& [first, last] : std::vector<std::pair<std::size_t, std::size_t>>{
+             {74, 111}, {0, 3}, {3, 74}, {111, n}})  // in any order
+      demodulator.demodulate_pixels(*raw, split, first, last);
+    EXPECT_EQ(split.re, whole.re);
+    EXPECT_EQ(split.im, whole.im);
+    EXPECT_EQ(split.ambient, whole.ambient);
+    EXPECT_EQ(split.saturated, whole.saturated);
+    EXPECT_EQ(split.b0_variance, whole.b0_variance);
+    EXPECT_EQ(whole.saturated[40], 1);
+  }
+}
+
 }  // namespace
 }  // namespace tofpipe::calibration
