@@ -440,24 +440,28 @@ struct PixelPeaks {
   std::array<int, 3 * kMaxOrder> lane_of;
 };
 
-/// The FAST grid search for a compile-time order M = model.m (loops over harmonics unroll, the
-/// grid length is a constant): sampled minima go to the lanes while there is room (a degree-M
-/// trig polynomial has at most M minima; the scalar branch only guards rounding-level extras),
-/// shoulders are refined on the spot.
-template <int M, class T, int W>
-void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
-                   MinimumLanes<T, W>& lanes) noexcept {
+/// D' sampled on the FAST grid with one cyclic guard cell on each side, and the candidate cells
+/// as bits (bit g: D' changes sign − → + in [φ_g, φ_{g+1}], or g is a shoulder). Only D' is
+/// needed: a minimum of D lies in every cell where D' changes sign from − to + (one cell brackets
+/// it, the samples of D would need two), and the shoulders look at D' too.
+template <int M, class T>
+struct GridSamples {
+  static constexpr int kGrid = kFastGridPerOrder * M;
+  static constexpr int kWords = (kGrid + 63) / 64;
+  std::array<T, kGrid + 2> d1;  ///< index g + 1 holds D'(φ_g), g = −1..G
+  std::array<std::uint64_t, kWords> candidates;
+  T at(int g) const noexcept { return d1[g + 1]; }
+};
+
+/// One pixel's D' on the grid and its candidate cells.
+template <int M, class T>
+void sample_pixel(const MeseModel<T>& model, GridSamples<M, T>& samples) noexcept {
   constexpr int m = M;
   constexpr int g_count = kFastGridPerOrder * m;
   const auto& grid = fast_grid<T>();
   const T* cos_t = grid.cos_table[m - 1].data();
   const T* sin_t = grid.sin_table[m - 1].data();
-  // D' sampled with one cyclic guard cell on each side (index g + 1 holds φ_g), so the neighbour
-  // tests need no modulo. Only D' is needed: a minimum of D lies in every cell where D' changes
-  // sign from − to + (one cell brackets it, the samples of D would need two), and the shoulders
-  // below look at D' too.
-  std::array<T, FastGrid<T>::kMaxGrid + 2> d1;  // D'(φ_g)
-  T* d1g = d1.data() + 1;
+  T* d1g = samples.d1.data() + 1;
   // φ_{G−g} mirrors φ_g: cos lφ_{G−g} = cos lφ_g and sin lφ_{G−g} = −sin lφ_g, so two partial
   // sums over g = 0..G/2 give D' = P ∓ Q on the whole grid; the harmonics unroll (M is a
   // constant) and the g loop vectorizes.
@@ -481,9 +485,8 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
   d1g[-1] = d1g[g_count - 1];
   d1g[g_count] = d1g[0];
   // Candidate cells as one byte each (a loop the compiler vectorizes), packed to bit masks by
-  // 8-byte loads; candidates are few, so the refinement below only visits set bits. Bit g: D'
-  // changes sign − → + in [φ_g, φ_{g+1}], or g is a shoulder.
-  constexpr int kWords = (FastGrid<T>::kMaxGrid + 63) / 64;
+  // 8-byte loads; candidates are few, so the refinement only visits set bits.
+  constexpr int kWords = GridSamples<M, T>::kWords;
   alignas(64) std::array<std::uint8_t, kWords * 64> flag{};
   for (int g = 0; g < g_count; ++g) {
     const bool crossing = (d1g[g] < 0) & (d1g[g + 1] >= 0);
@@ -491,14 +494,112 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
     const bool falling = (d1g[g] > 0) & (d1g[g] <= d1g[g - 1]) & (d1g[g] <= d1g[g + 1]);
     flag[g] = static_cast<std::uint8_t>(crossing | rising | falling);
   }
-  std::array<std::uint64_t, kWords> candidates{};
+  samples.candidates.fill(0);
   for (int g8 = 0; g8 < g_count; g8 += 8) {
     std::uint64_t chunk;
     std::memcpy(&chunk, flag.data() + g8, sizeof(chunk));
     // Bytes are 0/1: gather bit 0 of each byte into 8 bits (multiply-shift trick).
     const std::uint64_t packed = (chunk * 0x0102040810204080ULL) >> 56;
-    candidates[g8 >> 6] |= packed << (g8 & 63);
+    samples.candidates[g8 >> 6] |= packed << (g8 & 63);
   }
+}
+
+/// The pixels' lanes as GCC vectors (as refine_lanes).
+using PixelVector = LaneVector<float, kBatchLanes>::type;
+using PixelMaskVector = LaneVector<std::int32_t, kBatchLanes>::type;
+
+/// sample_pixel for up to kBatchLanes pixels of order M at once, pixel i in SIMD lane i: the same
+/// sums in the same order (so the same D' bits), but one vector instruction serves 16 pixels; per
+/// pixel the grid loop had only G/2 + 1 = 8M + 1 points to vectorize over and went through the
+/// stack (store-to-load stalls).
+template <int M>
+struct LaneGridSamples {
+  static constexpr int kGrid = kFastGridPerOrder * M;
+  static constexpr int kWords = GridSamples<M, float>::kWords;
+  alignas(64) std::array<std::array<float, kBatchLanes>, kGrid + 2> d1;  ///< [g + 1][lane]
+  std::array<std::array<std::uint64_t, kWords>, kBatchLanes> candidates;
+};
+
+template <int M>
+void sample_lanes(std::span<const MeseModel<float>> models, const std::size_t* index, int count,
+                  LaneGridSamples<M>& samples) noexcept {
+  constexpr int g_count = kFastGridPerOrder * M;
+  constexpr int half = g_count / 2;
+  using V = PixelVector;
+  const auto& grid = fast_grid<float>();
+  const float* cos_t = grid.cos_table[M - 1].data();
+  const float* sin_t = grid.sin_table[M - 1].data();
+  std::array<V, M + 1> lcc, lsc;  // [0] unused
+  for (int l = 1; l <= M; ++l) {
+    alignas(64) std::array<float, kBatchLanes> c{}, s{};  // idle lanes: D' ≡ 0, no candidate
+    for (int i = 0; i < count; ++i) {
+      c[i] = float(l) * models[index[i]].cos_coeff[l];
+      s[i] = float(l) * models[index[i]].sin_coeff[l];
+    }
+    std::memcpy(&lcc[l], c.data(), sizeof(V));
+    std::memcpy(&lsc[l], s.data(), sizeof(V));
+  }
+  auto row = [&](int g) noexcept -> float* { return samples.d1[g + 1].data(); };
+  auto store = [](float* to, V v) noexcept { std::memcpy(to, &v, sizeof(V)); };
+  auto load = [](const float* from) noexcept {
+    V v;
+    std::memcpy(&v, from, sizeof(V));
+    return v;
+  };
+  for (int g = 0; g <= half; ++g) {
+    V p = lsc[1] * 0.0f, q = p;
+    for (int l = 1; l <= M; ++l) {
+      p += lsc[l] * cos_t[(l - 1) * g_count + g];
+      q += lcc[l] * sin_t[(l - 1) * g_count + g];
+    }
+    store(row(g), p - q);
+    if (g >= 1 && g < half) store(row(g_count - g), p + q);
+  }
+  store(row(-1), load(row(g_count - 1)));
+  store(row(g_count), load(row(0)));
+  // The candidate bits as 32-bit words in lanes (bit g & 31 of word g >> 5): a masked OR per grid
+  // point, no branch, then each pixel's words are its lanes.
+  using U = PixelMaskVector;
+  constexpr int kWords32 = (g_count + 31) / 32;
+  std::array<U, kWords32> bits;
+  V left = load(row(-1));
+  V centre = load(row(0));
+  for (int w = 0; w < kWords32; ++w) {
+    U word = lcc[1] < lcc[1];  // all 0; a register accumulator (not bits[w] in memory)
+    for (int g = 32 * w; g < std::min(32 * w + 32, g_count); ++g) {
+      const V right = load(row(g + 1));
+      const V zero = centre * 0.0f;
+      const U negative = centre < zero;
+      const U crossing = negative & (right >= zero);
+      const U rising = negative & (centre >= left) & (centre >= right);
+      const U falling = (centre > zero) & (centre <= left) & (centre <= right);
+      word |= (crossing | rising | falling) & std::int32_t(std::uint32_t(1) << (g & 31));
+      left = centre;
+      centre = right;
+    }
+    bits[w] = word;
+  }
+  for (int i = 0; i < kBatchLanes; ++i)
+    for (int w = 0; w < LaneGridSamples<M>::kWords; ++w) {
+      std::uint64_t word = std::uint32_t(bits[2 * w][i]);
+      if (2 * w + 1 < kWords32) word |= std::uint64_t(std::uint32_t(bits[2 * w + 1][i])) << 32;
+      samples.candidates[i][w] = word;
+    }
+}
+
+/// The candidates of one pixel's samples (`d1(g)` = D'(φ_g), g = −1..G): sampled minima go to the
+/// lanes while there is room (a degree-M trig polynomial has at most M minima; the scalar branch
+/// only guards rounding-level extras), shoulders are refined on the spot.
+template <int M, class T, int W, class D1>
+void visit_candidates(const MeseModel<T>& model, const D1& d1,
+                      const std::array<std::uint64_t, GridSamples<M, T>::kWords>& candidates,
+                      PixelPeaks<T>& peaks, MinimumLanes<T, W>& lanes) noexcept {
+  constexpr int m = M;
+  constexpr int g_count = kFastGridPerOrder * m;
+  constexpr int kWords = GridSamples<M, T>::kWords;
+  const auto& grid = fast_grid<T>();
+  const T* cos_t = grid.cos_table[m - 1].data();
+  const T* sin_t = grid.sin_table[m - 1].data();
   const T spacing = static_cast<T>(kTwoPi) / static_cast<T>(g_count);
   auto& phases = peaks.phases;
   auto& densities = peaks.densities;
@@ -509,16 +610,16 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
     while (bits != 0 && count < 2 * kMaxOrder) {
       const int g = word * 64 + std::countr_zero(bits);
       bits &= bits - 1;
-      const int gl = g - 1;
-      const int gr = g + 1;
-      const auto& dd1 = d1g;
+      const T dl = d1(g - 1);
+      const T dg = d1(g);
+      const T dr = d1(g + 1);
       const T centre = static_cast<T>(g) * spacing;
       const T base_r = cos_t[g];  // row l = 1: cos φ_g, sin φ_g
       const T base_i = sin_t[g];
       T delta;
-      if (dd1[g] < 0 && dd1[gr] >= 0) {
+      if (dg < 0 && dr >= 0) {
         // D' − → + in the cell: start at the secant zero of D', then bracketed Newton on D'.
-        const T start = spacing * (dd1[g] / (dd1[g] - dd1[gr]));
+        const T start = spacing * (dg / (dg - dr));
         if (lanes.count == W) {
           delta =
               bracketed_minimum(model, base_r, base_i, start, T(0), spacing, 16, densities[count]);
@@ -533,12 +634,12 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
       } else {
         // A shoulder: D' keeps its sign on the grid but its extremum approaches 0, so a minimum and
         // a maximum of D may hide inside one cell. Check D' at the parabola vertex of the samples.
-        const bool rising_to_zero = dd1[g] < 0 && dd1[g] >= dd1[gl] && dd1[g] >= dd1[gr];
-        const bool falling_to_zero = dd1[g] > 0 && dd1[g] <= dd1[gl] && dd1[g] <= dd1[gr];
+        const bool rising_to_zero = dg < 0 && dg >= dl && dg >= dr;
+        const bool falling_to_zero = dg > 0 && dg <= dl && dg <= dr;
         if (!rising_to_zero && !falling_to_zero) continue;
-        const T curvature = dd1[gl] - 2 * dd1[g] + dd1[gr];
+        const T curvature = dl - 2 * dg + dr;
         if (curvature == 0) continue;
-        const T vertex = spacing * T(0.5) * (dd1[gl] - dd1[gr]) / curvature;
+        const T vertex = spacing * T(0.5) * (dl - dr) / curvature;
         if (!(std::abs(vertex) <= spacing)) continue;
         T ur, ui, dv, dv1, dv2;
         unit_near(base_r, base_i, vertex, ur, ui);
@@ -558,6 +659,17 @@ void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
     }
   }
   peaks.count = count;
+}
+
+/// The FAST grid search of one pixel for a compile-time order M = model.m (loops over harmonics
+/// unroll, the grid length is a constant).
+template <int M, class T, int W>
+void collect_peaks(const MeseModel<T>& model, PixelPeaks<T>& peaks,
+                   MinimumLanes<T, W>& lanes) noexcept {
+  GridSamples<M, T> samples;
+  sample_pixel<M>(model, samples);
+  visit_candidates<M>(
+      model, [&](int g) noexcept { return samples.at(g); }, samples.candidates, peaks, lanes);
 }
 
 /// After refine_lanes: take the lanes' minima (bracketed_minimum for unconverged ones), choose.
@@ -588,8 +700,16 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
   finish_peaks(model, options, peaks, lanes, result);
 }
 
-/// Consecutive pixels of one order M: their minima share the lanes; a pixel is finished when the
-/// lanes it waits in have been refined (flush).
+/// Pixel grids sampled 16 at a time in SIMD lanes up to this order: BM_MeseBatchPair (prepare +
+/// search, 4096 px, old per-pixel sampling → lanes, alternating runs) m = 3: 0.64–0.81 → 0.49–0.60
+/// ms, m = 4: 0.72–0.94 → 0.64–0.71 ms, m = 8: 1.30–1.69 → 1.62–1.83 ms. From G = 16M ≳ 80 grid
+/// points the per-pixel loops fill whole vectors themselves, and the lanes' 16-lane compares over
+/// every grid point cost more than they save.
+inline constexpr int kMaxLaneSampledOrder = 4;
+
+/// Consecutive pixels of one order M: their minima share the refinement lanes; a pixel is
+/// finished when the lanes it waits in have been refined (flush). Up to kMaxLaneSampledOrder the
+/// grids of 16 valid pixels are sampled together first (sample_lanes).
 template <int M>
 void fast_search_run(std::span<const MeseModel<float>> models, const MeseRangeOptions& options,
                      std::span<MeseRange<float>> results) noexcept {
@@ -606,12 +726,37 @@ void fast_search_run(std::span<const MeseModel<float>> models, const MeseRangeOp
     pending_count = 0;
     lanes.count = 0;  // stale lanes keep finite data of earlier pixels: harmless
   };
-  for (std::size_t p = 0; p < models.size(); ++p) {
-    results[p] = MeseRange<float>{};
-    if (!validate(models[p], options, results[p])) continue;
-    if (lanes.count + M > kLanes || pending_count == kLanes) flush();
-    pending_index[pending_count] = p;
-    collect_peaks<M>(models[p], pending[pending_count++], lanes);
+  if constexpr (M > kMaxLaneSampledOrder) {
+    for (std::size_t p = 0; p < models.size(); ++p) {
+      results[p] = MeseRange<float>{};
+      if (!validate(models[p], options, results[p])) continue;
+      if (lanes.count + M > kLanes || pending_count == kLanes) flush();
+      pending_index[pending_count] = p;
+      collect_peaks<M>(models[p], pending[pending_count++], lanes);
+    }
+  } else {
+    LaneGridSamples<M> samples;
+    std::array<std::size_t, kLanes> block;  // valid pixels whose grids are sampled together
+    int block_count = 0;
+    auto visit_block = [&]() noexcept {
+      sample_lanes<M>(models, block.data(), block_count, samples);
+      for (int i = 0; i < block_count; ++i) {
+        const std::size_t p = block[i];
+        if (lanes.count + M > kLanes || pending_count == kLanes) flush();
+        pending_index[pending_count] = p;
+        visit_candidates<M>(
+            models[p], [&](int g) noexcept { return samples.d1[g + 1][i]; }, samples.candidates[i],
+            pending[pending_count++], lanes);
+      }
+      block_count = 0;
+    };
+    for (std::size_t p = 0; p < models.size(); ++p) {
+      results[p] = MeseRange<float>{};
+      if (!validate(models[p], options, results[p])) continue;
+      block[block_count++] = p;
+      if (block_count == kLanes) visit_block();
+    }
+    if (block_count > 0) visit_block();
   }
   flush();
 }
