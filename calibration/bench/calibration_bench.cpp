@@ -201,6 +201,8 @@ BENCHMARK(BM_SimFrame)
     ->Args({4, 16, 4, 1})
     ->Args({3, 23, 1, 2})
     ->Args({4, 16, 1, 2})
+    ->Args({3, 23, 4, 2})
+    ->Args({4, 16, 4, 2})
     ->Unit(benchmark::kMillisecond);
 
 // The pixels the pipeline hands to the biasing (status ok after smoothing; m, f as BM_SimFrame,

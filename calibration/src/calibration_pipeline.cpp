@@ -95,6 +95,7 @@ void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTa
     smoother_.prepare(width, height, config.smoothing_sigma_px, 2 * (m_ + 1), bands);
   bias_blocks_.assign(bands, FastBiasBlock{});
   band_counts_.assign(bands, {});
+  band_votes_.assign(bands, {});
   pool_.reset();
   if (bands > 1) pool_ = std::make_unique<BandPool>(bands);
   collected_ = 0;
@@ -116,7 +117,8 @@ PushResult CalibrationPipeline::push(const msgs::RawFrame& raw, msgs::MomentFram
   if (collected_ == 0) first_header_ = raw.header;
   raw_ = &raw;  // read by the band tasks of this call only
   if (config_.takes > 1) {
-    // Every take is demodulated in bands as it arrives (the averaging needs all of them whole).
+    // Every take is demodulated in bands as it arrives; with the last one each band also casts
+    // its pixels' outlier votes (they need every take of the band's own pixels only).
     run_bands([](void* self, std::uint32_t band, std::uint32_t bands) noexcept {
       static_cast<CalibrationPipeline*>(self)->demodulate_band(band, bands);
     });
@@ -140,6 +142,10 @@ void CalibrationPipeline::demodulate_band(std::uint32_t band, std::uint32_t band
   const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
   const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
   demodulator_.demodulate_pixels(*raw_, takes_[collected_], first, last);
+  if (collected_ + 1 == config_.takes) {
+    band_votes_[band] = {};
+    averager_.vote(takes_, first, last, band_votes_[band]);
+  }
 }
 
 void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
@@ -147,11 +153,16 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
   const bool estimated = config_.b0 == B0Mode::estimated;
   statistics_ = {};
   // One take: nothing to reject or average (TakeAverager would copy it); use it in place (it is
-  // demodulated in calibrate_band). More takes: the averaging runs here, on the calling thread
-  // (its rejection is one decision over all pixels of every take).
+  // demodulated in calibrate_band). More takes: the rejection is one decision from the votes of
+  // every band (demodulate_band), the mean is taken in calibrate_band.
   mean_in_ = &takes_[0];
   if (config_.takes > 1) {
-    averager_.average(takes_, mean_, statistics_.rejection);
+    TakeAverager::Votes votes;
+    for (const auto& v : band_votes_) {
+      votes.voting += v.voting;
+      for (std::size_t t = 0; t < votes.outlier.size(); ++t) votes.outlier[t] += v.outlier[t];
+    }
+    averager_.decide(config_.takes, votes, statistics_.rejection);
     mean_in_ = &mean_;
   } else {
     statistics_.rejection = TakeRejection{};
@@ -203,7 +214,10 @@ void CalibrationPipeline::calibrate_band(std::uint32_t band, std::uint32_t bands
   const std::size_t count = std::size_t(y1 - y0) * p.width;
   const bool estimated = config_.b0 == B0Mode::estimated;
   const bool all_rejected = all_rejected_;
-  if (config_.takes == 1) demodulator_.demodulate_pixels(*raw_, takes_[0], first, first + count);
+  if (config_.takes == 1)
+    demodulator_.demodulate_pixels(*raw_, takes_[0], first, first + count);
+  else
+    averager_.mean(takes_, statistics_.rejection, mean_, first, first + count);
 
   // σ²(b_0) of the mean over the K kept takes: Σ_t σ_t² / K² (the takes' noise is independent).
   if (config_.takes > 1 && !estimated && !all_rejected) {

@@ -84,101 +84,128 @@ bool TakeAverager::average(std::span<const DemodulatedFrame> takes, DemodulatedF
   if (count < 1 || count > kMaxTakes || !sized_for(mean, width_, height_, m_)) return false;
   for (const auto& t : takes)
     if (!sized_for(t, width_, height_, m_)) return false;
+  const std::size_t n = std::size_t(width_) * height_;
+  Votes votes;
+  vote(takes, 0, n, votes);
+  decide(count, votes, rejection);
+  this->mean(takes, rejection, mean, 0, n);
+  return true;
+}
 
+void TakeAverager::vote(std::span<const DemodulatedFrame> takes, std::size_t begin, std::size_t end,
+                        Votes& votes) const noexcept {
+  const std::uint32_t count = std::uint32_t(takes.size());
+  // Only with ≥ 3 takes can the median tell them apart.
+  if (count < 3) return;
   const std::size_t n = std::size_t(width_) * height_;
   const std::uint32_t moments = m_ + 1;
-  rejection = TakeRejection{};
-  rejection.takes = count;
-
-  // Pass 1: votes of every signal pixel (only with ≥ 3 takes can the median tell them apart).
   // Chunks of kChunk pixels, each step a loop over the chunk's pixels (vectorises): medians by an
   // odd–even transposition sorting network over the takes (exact order statistics, so the same
   // medians as nth_element), distances accumulated component by component in the same order.
-  if (count >= 3) {
-    std::array<std::uint32_t, kMaxTakes> votes{};
-    std::uint32_t voting = 0;
-    const float kappa2 = params_.outlier_threshold * params_.outlier_threshold;
-    const float min_signal2 = params_.min_signal * params_.min_signal;
-    alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> sorted;
-    alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> distance;
-    alignas(64) std::array<float, kChunk> median_re, median_im, scale2, typical;
-    alignas(64) std::array<std::uint8_t, kChunk> any_saturated;
-    for (std::size_t first = 0; first < n; first += kChunk) {
-      const std::size_t c_count = std::min<std::size_t>(kChunk, n - first);
-      any_saturated.fill(0);
-      scale2.fill(0.0f);
+  // Every pixel's column of a chunk is computed alone, so where the chunks start does not matter.
+  const float kappa2 = params_.outlier_threshold * params_.outlier_threshold;
+  const float min_signal2 = params_.min_signal * params_.min_signal;
+  alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> sorted;
+  alignas(64) std::array<std::array<float, kChunk>, kMaxTakes> distance;
+  alignas(64) std::array<float, kChunk> median_re, median_im, scale2, typical;
+  alignas(64) std::array<std::uint8_t, kChunk> any_saturated;
+  for (std::size_t first = begin; first < end; first += kChunk) {
+    const std::size_t c_count = std::min<std::size_t>(kChunk, end - first);
+    any_saturated.fill(0);
+    scale2.fill(0.0f);
+    for (std::uint32_t t = 0; t < count; ++t) {
+      const std::uint8_t* sat = takes[t].saturated.data() + first;
+      for (std::size_t c = 0; c < c_count; ++c) any_saturated[c] |= sat[c];
+      distance[t].fill(0.0f);
+    }
+    for (std::uint32_t j = 0; j < moments; ++j) {
+      const std::size_t at = j * n + first;
+      median_of(takes, count, c_count, at, &DemodulatedFrame::re, sorted, median_re);
+      median_of(takes, count, c_count, at, &DemodulatedFrame::im, sorted, median_im);
+      for (std::size_t c = 0; c < c_count; ++c)
+        scale2[c] = std::max(scale2[c], median_re[c] * median_re[c] + median_im[c] * median_im[c]);
       for (std::uint32_t t = 0; t < count; ++t) {
-        const std::uint8_t* sat = takes[t].saturated.data() + first;
-        for (std::size_t c = 0; c < c_count; ++c) any_saturated[c] |= sat[c];
-        distance[t].fill(0.0f);
-      }
-      for (std::uint32_t j = 0; j < moments; ++j) {
-        const std::size_t at = j * n + first;
-        median_of(takes, count, c_count, at, &DemodulatedFrame::re, sorted, median_re);
-        median_of(takes, count, c_count, at, &DemodulatedFrame::im, sorted, median_im);
-        for (std::size_t c = 0; c < c_count; ++c)
-          scale2[c] =
-              std::max(scale2[c], median_re[c] * median_re[c] + median_im[c] * median_im[c]);
-        for (std::uint32_t t = 0; t < count; ++t) {
-          const float* re = takes[t].re.data() + at;
-          const float* im = takes[t].im.data() + at;
-          float* d = distance[t].data();
-          for (std::size_t c = 0; c < c_count; ++c) {
-            const float dr = re[c] - median_re[c];
-            const float di = im[c] - median_im[c];
-            d[c] += dr * dr + di * di;
-          }
+        const float* re = takes[t].re.data() + at;
+        const float* im = takes[t].im.data() + at;
+        float* d = distance[t].data();
+        for (std::size_t c = 0; c < c_count; ++c) {
+          const float dr = re[c] - median_re[c];
+          const float di = im[c] - median_im[c];
+          d[c] += dr * dr + di * di;
         }
       }
-      for (std::uint32_t t = 0; t < count; ++t) sorted[t] = distance[t];
-      sort_network(sorted, count, c_count);
-      median_sorted(sorted, count, c_count, typical);
-      for (std::size_t c = 0; c < c_count; ++c) {
-        typical[c] = std::max(typical[c], 1e-12f * scale2[c]);
-        // Only pixels with signal vote (no saturated take there, max_j |med_j| ≥ min_signal).
-        const bool votes_here = !any_saturated[c] && scale2[c] >= min_signal2 && scale2[c] > 0 &&
-                                std::isfinite(typical[c]);
-        any_saturated[c] = votes_here;  // reused: 1 = this pixel votes
-      }
-      for (std::size_t c = 0; c < c_count; ++c) voting += any_saturated[c];
-      for (std::uint32_t t = 0; t < count; ++t) {
-        std::uint32_t v = 0;
-        for (std::size_t c = 0; c < c_count; ++c)
-          v += std::uint32_t(any_saturated[c] && !(distance[t][c] <= kappa2 * typical[c]));
-        votes[t] += v;
-      }
     }
-    rejection.voting_pixels = voting;
-    for (std::uint32_t t = 0; t < count && voting > 0; ++t) {
-      rejection.outlier_vote_fraction[t] = float(votes[t]) / float(voting);
-      if (rejection.outlier_vote_fraction[t] > params_.outlier_pixel_fraction) {
-        rejection.rejected[t] = true;
-        ++rejection.rejected_count;
-      }
+    for (std::uint32_t t = 0; t < count; ++t) sorted[t] = distance[t];
+    sort_network(sorted, count, c_count);
+    median_sorted(sorted, count, c_count, typical);
+    for (std::size_t c = 0; c < c_count; ++c) {
+      typical[c] = std::max(typical[c], 1e-12f * scale2[c]);
+      // Only pixels with signal vote (no saturated take there, max_j |med_j| ≥ min_signal).
+      const bool votes_here = !any_saturated[c] && scale2[c] >= min_signal2 && scale2[c] > 0 &&
+                              std::isfinite(typical[c]);
+      any_saturated[c] = votes_here;  // reused: 1 = this pixel votes
+    }
+    for (std::size_t c = 0; c < c_count; ++c) votes.voting += any_saturated[c];
+    for (std::uint32_t t = 0; t < count; ++t) {
+      std::uint32_t v = 0;
+      for (std::size_t c = 0; c < c_count; ++c)
+        v += std::uint32_t(any_saturated[c] && !(distance[t][c] <= kappa2 * typical[c]));
+      votes.outlier[t] += v;
     }
   }
+}
 
+void TakeAverager::decide(std::uint32_t count, const Votes& votes,
+                          TakeRejection& rejection) const noexcept {
+  rejection = TakeRejection{};
+  rejection.takes = count;
+  rejection.voting_pixels = votes.voting;
+  for (std::uint32_t t = 0; t < count && votes.voting > 0; ++t) {
+    rejection.outlier_vote_fraction[t] = float(votes.outlier[t]) / float(votes.voting);
+    if (rejection.outlier_vote_fraction[t] > params_.outlier_pixel_fraction) {
+      rejection.rejected[t] = true;
+      ++rejection.rejected_count;
+    }
+  }
+}
+
+void TakeAverager::mean(std::span<const DemodulatedFrame> takes, const TakeRejection& rejection,
+                        DemodulatedFrame& mean, std::size_t first,
+                        std::size_t last) const noexcept {
   // Pass 2: component-wise mean of the kept takes.
-  std::fill(mean.re.begin(), mean.re.end(), 0.0f);
-  std::fill(mean.im.begin(), mean.im.end(), 0.0f);
-  std::fill(mean.ambient.begin(), mean.ambient.end(), 0.0f);
-  std::fill(mean.saturated.begin(), mean.saturated.end(), std::uint8_t{0});
-  const std::uint32_t kept = count - rejection.rejected_count;
-  if (kept == 0) return true;
+  const std::size_t n = std::size_t(width_) * height_;
+  const std::size_t count = last - first;
+  for (std::uint32_t j = 0; j <= m_; ++j) {
+    std::fill_n(mean.re.data() + j * n + first, count, 0.0f);
+    std::fill_n(mean.im.data() + j * n + first, count, 0.0f);
+  }
+  std::fill_n(mean.ambient.data() + first, count, 0.0f);
+  std::fill_n(mean.saturated.data() + first, count, std::uint8_t{0});
+  const std::uint32_t kept = rejection.takes - rejection.rejected_count;
+  if (kept == 0) return;
   const float weight = 1.0f / float(kept);
-  for (std::uint32_t t = 0; t < count; ++t) {
+  for (std::uint32_t t = 0; t < rejection.takes; ++t) {
     if (rejection.rejected[t]) continue;
     const DemodulatedFrame& take = takes[t];
-    for (std::size_t i = 0; i < mean.re.size(); ++i) {
-      mean.re[i] += weight * take.re[i];
-      mean.im[i] += weight * take.im[i];
+    for (std::uint32_t j = 0; j <= m_; ++j) {
+      float* re = mean.re.data() + j * n + first;
+      float* im = mean.im.data() + j * n + first;
+      const float* tre = take.re.data() + j * n + first;
+      const float* tim = take.im.data() + j * n + first;
+      for (std::size_t i = 0; i < count; ++i) {
+        re[i] += weight * tre[i];
+        im[i] += weight * tim[i];
+      }
     }
-    for (std::size_t p = 0; p < n; ++p) {
-      mean.ambient[p] += weight * take.ambient[p];
-      mean.saturated[p] |= take.saturated[p];
+    const float* ambient = take.ambient.data() + first;
+    const std::uint8_t* saturated = take.saturated.data() + first;
+    float* mean_ambient = mean.ambient.data() + first;
+    std::uint8_t* mean_saturated = mean.saturated.data() + first;
+    for (std::size_t p = 0; p < count; ++p) {
+      mean_ambient[p] += weight * ambient[p];
+      mean_saturated[p] |= saturated[p];
     }
   }
-  return true;
 }
 
 }  // namespace tofpipe::calibration

@@ -57,6 +57,45 @@ TEST(TakeAverager, PhaseSlippedTakesAreRejectedAndTheAverageIsTheCleanOne) {
   }
 }
 
+// vote / decide / mean over a split of the pixels (the calibration node's row bands: ranges
+// that start off the 64-pixel chunks, summed in any order) give the same rejection and the same
+// bits as average(), with noise, a glitched take and a saturated pixel.
+TEST(TakeAverager, PixelRangesGiveTheSameRejectionAndBitsAsTheWholeFrame) {
+  std::mt19937_64 rng(5);
+  std::vector<DemodulatedFrame> takes(5);
+  for (std::size_t t = 0; t < takes.size(); ++t) fill_take(takes[t], t == 3 ? 0.2 : 0.0, 2.0, rng);
+  takes[1].saturated[70] = 1;
+  TakeAverager averager;
+  averager.prepare(kW, kH, kM, {});
+  DemodulatedFrame whole, split;
+  whole.allocate(kW, kH, kM);
+  split.allocate(kW, kH, kM);
+  TakeRejection expected, rejection;
+  ASSERT_TRUE(averager.average(takes, whole, expected));
+  const std::size_t n = std::size_t(kW) * kH;
+  const std::vector<std::pair<std::size_t, std::size_t>> ranges{
+      {100, 101}, {0, 37}, {101, n}, {37, 100}};
+  TakeAverager::Votes votes;
+  for (const auto& [first, last] : ranges) {
+    TakeAverager::Votes band;
+    averager.vote(takes, first, last, band);
+    votes.voting += band.voting;
+    for (std::size_t t = 0; t < kMaxTakes; ++t) votes.outlier[t] += band.outlier[t];
+  }
+  averager.decide(std::uint32_t(takes.size()), votes, rejection);
+  for (const auto& [first, last] : ranges) averager.mean(takes, rejection, split, first, last);
+  EXPECT_EQ(rejection.rejected_count, 1u);
+  EXPECT_TRUE(rejection.rejected[3]);
+  EXPECT_EQ(rejection.voting_pixels, n - 1);  // the saturated pixel does not vote
+  EXPECT_EQ(rejection.rejected, expected.rejected);
+  EXPECT_EQ(rejection.outlier_vote_fraction, expected.outlier_vote_fraction);
+  EXPECT_EQ(rejection.voting_pixels, expected.voting_pixels);
+  EXPECT_EQ(split.re, whole.re);
+  EXPECT_EQ(split.im, whole.im);
+  EXPECT_EQ(split.ambient, whole.ambient);
+  EXPECT_EQ(split.saturated, whole.saturated);
+}
+
 TEST(TakeAverager, NoisyTakesKeepEveryCleanTakeAndFindTheGlitch) {
   // Noise σ = 5 on |b| ≈ 1400: a 0.1 rad slip moves b_1 by ~140, b_3 by ~400 (≫ noise).
   for (std::uint64_t trial = 0; trial < 20; ++trial) {

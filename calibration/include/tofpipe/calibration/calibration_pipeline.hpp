@@ -60,8 +60,9 @@ struct CalibrationConfig {
   float conversion_gain_e_per_dn = 5.0f;  ///< [e/DN], > 0
   float read_noise_electrons = 6.0f;      ///< RMS [e], ≥ 0
   float black_level_dn = 64.0f;           ///< ADC offset of the raw buckets [DN], ≥ 0
-  /// Threads for the per-pixel work (row bands of every step but the take averaging; 1 = the
-  /// caller's only). Same output, bit for bit, for any value.
+  /// Threads for the per-pixel work (row bands of every step; only the take rejection's decision
+  /// from the summed votes is serial; 1 = the caller's only). Same output, bit for bit, for any
+  /// value.
   std::uint32_t threads = 1;
 };
 
@@ -109,10 +110,11 @@ class CalibrationPipeline {
   // The per-band parts of a frame (rows [first, last) of the band; each writes only its own
   // pixels, and reads other rows only of data finished before its run, so any number of bands
   // gives the same bits):
-  // demodulation of take collected_ (takes > 1: one run per take, in push);
+  // demodulation of take collected_ (takes > 1: one run per take, in push), with the last take
+  // the outlier votes of step 2;
   void demodulate_band(std::uint32_t band, std::uint32_t bands) noexcept;
-  // steps 1 (takes == 1: the demodulation), the σ²(b_0) of the mean, 3 (table, no-signal test,
-  // status) and the row pass of step 4 (smoothing);
+  // steps 1 (takes == 1: the demodulation) or 2's mean of the kept takes, the σ²(b_0) of the
+  // mean, 3 (table, no-signal test, status) and the row pass of step 4 (smoothing);
   void calibrate_band(std::uint32_t band, std::uint32_t bands) noexcept;
   // the column pass of step 4, steps 5–6 (bias_band) and 7 (the last check, statuses, counts).
   void finish_band(std::uint32_t band, std::uint32_t bands) noexcept;
@@ -135,7 +137,8 @@ class CalibrationPipeline {
   std::vector<FastBiasBlock> bias_blocks_;  // one per band
   // Status counts per band (summed after the run: the statistics stay exact for any split).
   std::vector<decltype(FrameStatistics::status_counts)> band_counts_;
-  std::unique_ptr<BandPool> pool_;  // threads > 1
+  std::vector<TakeAverager::Votes> band_votes_;  // outlier votes per band (summed in calibrate)
+  std::unique_ptr<BandPool> pool_;               // threads > 1
   // The frame in flight, for the band tasks: set by push() / calibrate() before each run.
   const msgs::RawFrame* raw_ = nullptr;
   msgs::MomentFrame* out_ = nullptr;

@@ -58,6 +58,24 @@ class TakeAverager {
   bool average(std::span<const DemodulatedFrame> takes, DemodulatedFrame& mean,
                TakeRejection& rejection) const noexcept;
 
+  // average() in parts, for row bands (the calibration node's BandPool), for a caller whose
+  // takes and mean are allocated for the prepared size and m and takes.size() is in 1..kMaxTakes
+  // (not checked). vote() and mean() of disjoint pixel ranges may run concurrently; every pixel's
+  // votes and mean depend on that pixel's takes only and the votes are integer counts, so any
+  // split gives the same rejection and the same bits as average().
+  struct Votes {
+    std::array<std::uint32_t, kMaxTakes> outlier{};  ///< per take: pixels voting it outlier
+    std::uint32_t voting = 0;                        ///< pixels that vote
+  };
+  /// Pass 1 over pixels [first, last): adds their votes (nothing with fewer than 3 takes).
+  void vote(std::span<const DemodulatedFrame> takes, std::size_t first, std::size_t last,
+            Votes& votes) const noexcept;
+  /// The rejection of `count` takes from the votes summed over every pixel.
+  void decide(std::uint32_t count, const Votes& votes, TakeRejection& rejection) const noexcept;
+  /// Pass 2 over pixels [first, last): mean of the takes that `rejection` kept (zeros if none).
+  void mean(std::span<const DemodulatedFrame> takes, const TakeRejection& rejection,
+            DemodulatedFrame& mean, std::size_t first, std::size_t last) const noexcept;
+
   const TakeAveragingParams& params() const noexcept { return params_; }
 
  private:
