@@ -3,11 +3,80 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <tuple>
 
 #include "tofpipe/core/toeplitz.hpp"
 
 namespace tofpipe::core {
+
+namespace {
+
+/// x finite, as a comparison the vectorizer takes (std::isfinite is a per-lane call for it).
+inline bool finite(float x) noexcept {
+  return std::abs(x) <= std::numeric_limits<float>::max();
+}
+
+/// The screen for K_max = 1 (n = 2, the acceptance configuration m = 3): the same arithmetic as
+/// the general loop below, in the same order, without branches, so that GCC vectorizes it over
+/// pixels (the general loop stays scalar: its Levinson branch for n > 2 and the early outs).
+template <int M>
+void screen_one_return(const std::array<std::span<const float>, kMaxSize>& re,
+                       const std::array<std::span<const float>, kMaxSize>& im,
+                       std::span<const MeseModel<float>> models, std::span<std::uint8_t> to_mese,
+                       float given, float no_signal_factor, float gap_per_sigma,
+                       float tau_per_sigma2) noexcept {
+  constexpr float eps = std::numeric_limits<float>::epsilon();
+  constexpr std::size_t kChunk = 64;
+  const std::size_t count = to_mese.size();
+  // What the test needs of each model (p₀, ‖p‖², status), gathered first: the models are 232-byte
+  // structs, and with their loads in the arithmetic loop GCC kept it scalar.
+  alignas(64) std::array<float, kChunk> p0s, p_norm2s, model_ok;
+  for (std::size_t begin = 0; begin < count; begin += kChunk) {
+    const std::size_t n = std::min(kChunk, count - begin);
+    for (std::size_t i = 0; i < n; ++i) {
+      const MeseModel<float>& model = models[begin + i];
+      float p_norm2 = 0;
+      for (int k = 0; k <= M; ++k) p_norm2 += std::norm(model.p[k]);
+      p0s[i] = model.p[0].real();
+      p_norm2s[i] = p_norm2;
+      model_ok[i] = model.status == PixelStatus::ok ? 1.0f : 0.0f;
+    }
+    std::array<const float*, M + 1> r, q;
+    for (int j = 0; j <= M; ++j) {
+      r[j] = re[j].data() + begin;
+      q[j] = im[j].data() + begin;
+    }
+    std::uint8_t* out = to_mese.data() + begin;
+    for (std::size_t i = 0; i < n; ++i) {
+      const float b0 = r[0][i];
+      const float p0 = p0s[i];
+      std::array<float, M + 1> a2;  // |b_j|²
+      for (int j = 1; j <= M; ++j) a2[j] = r[j][i] * r[j][i] + q[j][i] * q[j][i];
+      float scale = b0;
+      for (int j = 1; j <= M; ++j) scale += 2.0f * std::sqrt(a2[j]);
+      const float sigma = std::max(given, 100.0f * eps * scale);
+      const bool signal = (model_ok[i] > 0.0f) & (p0 > 0.0f) & (b0 > 0.0f) & finite(scale) &
+                          (b0 > 1.001f * no_signal_factor * sigma);
+      const float lower = b0 - std::sqrt(a2[1]);
+      const float upper = b0 * (p0 / p_norm2s[i]);
+      const float needed = 1.001f * gap_per_sigma * sigma + 1e-5f * scale;
+      const bool gap = finite(lower) & finite(upper) & (lower - upper > needed);
+      float sum = 0, sum2 = 0;
+      for (int j = 1; j <= M; ++j) {
+        sum2 += a2[j];
+        sum += std::sqrt(a2[j]);
+      }
+      const float residual_floor = sum2 - sum * sum / float(M);
+      const bool residual =
+          residual_floor > 1.001f * tau_per_sigma2 * sigma * sigma + 1e-6f * scale * scale;
+      out[i] = std::uint8_t(signal & (gap | residual));
+    }
+  }
+}
+
+}  // namespace
 
 bool adaptive_screen(const AdaptiveScreenOptions& options,
                      const std::array<std::span<const float>, kMaxSize>& re,
@@ -39,6 +108,23 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
   const float gap_per_sigma = std::sqrt(c2 * tau_per_sigma2);
   constexpr float eps = std::numeric_limits<float>::epsilon();
   const float given = std::isfinite(options.noise_sigma) ? std::abs(options.noise_sigma) : 0.0f;
+  if (k_max == 1) {
+    const auto args = std::tuple(std::cref(re), std::cref(im), models, to_mese, given,
+                                 options.no_signal_factor, gap_per_sigma, tau_per_sigma2);
+    switch (m) {
+      case 2:
+        std::apply(screen_one_return<2>, args);
+        return true;
+      case 3:
+        std::apply(screen_one_return<3>, args);
+        return true;
+      case 4:
+        std::apply(screen_one_return<4>, args);
+        return true;
+      default:
+        break;  // the general loop
+    }
+  }
 
   for (std::size_t p = 0; p < count; ++p) {
     std::uint8_t decided = 0;
