@@ -150,7 +150,8 @@ int run(Node& node) {
                                             "harmonics output; 0 = all the plan measures");
   const auto threads = node.declare<std::int64_t>(
       "threads", 2, "threads", 1, cal::kMaxThreads,
-      "threads of the biasing step (row bands, same output for any value): latency on 2 cores");
+      "threads of the per-pixel work (row bands of every step, same output for any value): "
+      "latency on 2 cores");
   const auto queue = node.declare<std::uint64_t>("queue_capacity", 2, "frames", 1, 8,
                                                  "raw frames queued before the oldest is dropped");
   const double log_interval_s = node.declare<double>(
