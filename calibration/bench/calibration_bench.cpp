@@ -204,6 +204,18 @@ BENCHMARK(BM_SimFrame)
     ->Args({3, 23, 4, 2})
     ->Args({4, 16, 4, 2})
     ->Unit(benchmark::kMillisecond);
+// The same frames with the CPU time of every thread (the workers' too) against the wall time:
+// the total CPU a frame costs in 2 bands against 1 (what banding adds: hand-overs, the row-pass
+// planes, caches not shared), and whether the bands' shares are equal (wall ≈ CPU / 2).
+BENCHMARK(BM_SimFrame)
+    ->Name("BM_SimFrameAllThreads")
+    ->Args({3, 23, 1, 1})
+    ->Args({3, 23, 1, 2})
+    ->Args({4, 16, 1, 1})
+    ->Args({4, 16, 1, 2})
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // The pixels the pipeline hands to the biasing (status ok after smoothing; m, f as BM_SimFrame,
 // one take): the pipeline's output with biasing off.
