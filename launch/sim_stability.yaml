@@ -36,7 +36,7 @@ args:
   b0: {default: measured, description: "calibration: b0 measured or estimated"}
   min_signal: {default: 1.0, description: "calibration: absolute floor, b0 at or below this is no_signal [DN] (besides the 5-sigma noise test)"}
   method: {default: adaptive, description: "range: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
-  adaptive_max_sparse_returns: {default: 0, description: "range, adaptive: sparse fits of more returns go to the MESE (0: max(1, m - 2); 1: MESE-like at m = 4, far faster)"}
+  adaptive_max_sparse_returns: {default: 1, description: "range, adaptive: sparse fits of more returns go to the MESE. 1 (live default): single-return fits only, real time at m = 4 (those pixels get the MESE); 0: max(1, m - 2), the full model selection (two-return fits at m = 4: about 6 fps on 2 cores). Same at m = 3"}
   out_dir: {default: $(dirname)/../build-run/output/stability, description: "file writer output folder"}
   every_n: {default: 30, description: "file writer: every n-th range frame"}
   formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}

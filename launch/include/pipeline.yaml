@@ -12,7 +12,7 @@ args:
   b0: {default: measured, description: "b0 measured (plan's b0 quads) or estimated (Sec. 4.3)"}
   min_signal: {default: 1.0, description: "calibration: b0 at or below this is no_signal [DN] (docs/pipeline.md Stability)"}
   method: {default: adaptive, description: "range method: naive, two_frequency, two_dirac, mese, pisarenko, adaptive"}
-  adaptive_max_sparse_returns: {default: 0, description: "adaptive: sparse fits of more returns go to the MESE (0: max(1, m - 2))"}
+  adaptive_max_sparse_returns: {default: 1, description: "adaptive: sparse fits of more returns go to the MESE (1: the live default, real time at m = 4; 0: max(1, m - 2), full model selection)"}
   out_dir: {default: $(dirname)/../../build-run/output, description: "where the file writer writes"}
   every_n: {default: 30, description: "file writer: write every n-th range frame"}
   formats: {default: "exr,png,pcd", description: "file writer: comma list of exr, png, pcd, ply"}

@@ -221,6 +221,10 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     truths.erase(truths.begin());
   }
   result.noise_sigma = sigma;
+  // BatchParams' rule for 0 (core/src/batch.cpp): max(1, m − 2).
+  result.adaptive_max_sparse_returns = options.adaptive_max_sparse_returns != 0
+                                           ? options.adaptive_max_sparse_returns
+                                           : std::uint32_t(std::max(1, int(m) - 2));
 
   // Calibration residual: phase of b_1 against the truth's single-return pixels.
   {
@@ -256,6 +260,7 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     config.compute_range_interval = false;                    // not evaluated here
     config.solver.noise_sigma = sigma / std::numbers::sqrt2;  // BatchParams: per real part
     config.solver.relative_threshold = options.relative_threshold;
+    config.adaptive_max_sparse_returns = options.adaptive_max_sparse_returns;
     if (method == core::Method::two_dirac && m < 4) {
       say(options, "two_dirac needs m >= 4: skipped at m = " + std::to_string(m));
       continue;
@@ -337,11 +342,11 @@ std::string format_table(const EvaluationResult& r) {
   char head[512];
   std::snprintf(head, sizeof head,
                 "scene %s, %ux%u, m = %u at %.4g MHz, %u frames of %u takes, noise sigma %.4g, "
-                "calibration residual %.3g rad\n"
+                "calibration residual %.3g rad, adaptive K_max %u\n"
                 "scene pixels %llu, multipath pixels %llu (indirect/direct > 5 %%)\n"
                 "%-14s %-9s %8s %8s %8s %8s %6s %6s %6s %7s %7s\n",
                 r.scene.c_str(), r.width, r.height, r.m, r.base_frequency_hz * 1e-6, r.frames,
-                r.takes, r.noise_sigma, r.calibration_residual_rad,
+                r.takes, r.noise_sigma, r.calibration_residual_rad, r.adaptive_max_sparse_returns,
                 static_cast<unsigned long long>(r.scene_pixels),
                 static_cast<unsigned long long>(r.multipath_pixels), "method", "pixels", "valid",
                 "MAE cm", "med cm", "RMSE cm", "<1cm%", "<2cm%", "<5cm%", ">10cm%", "flag%");
@@ -368,9 +373,10 @@ std::string format_json(const EvaluationResult& r) {
                 "{\"scene\": \"%s\", \"width\": %u, \"height\": %u, \"m\": %u, "
                 "\"base_frequency_hz\": %.9g, \"frames\": %u, \"takes\": %u, "
                 "\"noise_sigma\": %.6g, \"calibration_residual_rad\": %.6g, "
-                "\"scene_pixels\": %llu, \"multipath_pixels\": %llu, \"methods\": [",
+                "\"adaptive_max_sparse_returns\": %u, \"scene_pixels\": %llu, "
+                "\"multipath_pixels\": %llu, \"methods\": [",
                 r.scene.c_str(), r.width, r.height, r.m, r.base_frequency_hz, r.frames, r.takes,
-                r.noise_sigma, r.calibration_residual_rad,
+                r.noise_sigma, r.calibration_residual_rad, r.adaptive_max_sparse_returns,
                 static_cast<unsigned long long>(r.scene_pixels),
                 static_cast<unsigned long long>(r.multipath_pixels));
   std::string text = head;

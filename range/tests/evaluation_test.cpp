@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
+#include <vector>
 
 #include "tofpipe/range/evaluation.hpp"
 
@@ -19,8 +20,13 @@ const MethodEvaluation& of(const EvaluationResult& r, core::Method method) {
   throw std::runtime_error("method missing");
 }
 
-EvaluationResult run(const char* scene) {
+EvaluationResult run(const char* scene, std::uint32_t m = 0, double frequency_hz = 0,
+                     std::uint32_t max_sparse_returns = 0, std::vector<core::Method> methods = {}) {
   EvaluationOptions o;
+  o.m = m;
+  o.base_frequency_hz = frequency_hz;
+  o.adaptive_max_sparse_returns = max_sparse_returns;
+  o.methods = std::move(methods);
   o.scene_path = std::string(TOFPIPE_SOURCE_DIR "/sim/scenes/") + scene;
   o.width = 64;
   o.height = 48;
@@ -73,6 +79,29 @@ TEST(RangeEvaluation, MirrorWallMultipathCorrected) {
   EXPECT_LT(of(r, core::Method::adaptive).direct_share_mae, 0.06);
   EXPECT_LT(of(r, core::Method::adaptive).direct_share_mae,
             of(r, core::Method::pisarenko).direct_share_mae);
+}
+
+TEST(RangeEvaluation, AtM4TheLiveSettingKeepsAdaptiveWithinTenPercentOfTheBest) {
+  // The sim launch files run adaptive with adaptive_max_sparse_returns = 1 (single-return fits
+  // only; the default max(1, m − 2) = 2 at m = 4 fits two returns per pixel and runs at ≈ 6 fps,
+  // docs/range.md). Issue 5's second configuration, m = 4 at 16 MHz: adaptive stays within 10 %
+  // of the best single method on both reference scenes. Measured at 64×48: mirror wall MESE
+  // 1.87 / Pisarenko 3.16 / adaptive 1.87 cm; corner 1.59 / 3.22 / 1.61 cm (default K_max: 1.83
+  // and 1.66 cm).
+  const std::vector<core::Method> methods = {core::Method::mese, core::Method::pisarenko,
+                                             core::Method::adaptive};
+  for (const char* scene : {"mirror_wall.yaml", "corner_range.yaml"}) {
+    const EvaluationResult r = run(scene, 4, 16e6, 1, methods);
+    EXPECT_EQ(r.adaptive_max_sparse_returns, 1u);
+    const double best =
+        std::min(of(r, core::Method::mese).all.mae_m, of(r, core::Method::pisarenko).all.mae_m);
+    EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 1.10 * best) << scene;
+    EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 0.02) << scene;
+  }
+  // 0 resolves to max(1, m − 2), reported as used.
+  EXPECT_EQ(
+      run("corner_range.yaml", 4, 16e6, 0, {core::Method::adaptive}).adaptive_max_sparse_returns,
+      2u);
 }
 
 TEST(RangeEvaluation, BadSceneIsAnInvalidArgument) {

@@ -95,6 +95,11 @@ void add_evaluate_command(CLI::App& root) {
   cmd->add_option("--threshold", a->options.relative_threshold,
                   "relative threshold: a return counts if its weight >= this x the strongest")
       ->capture_default_str();
+  cmd->add_option("--max-sparse-returns", a->options.adaptive_max_sparse_returns,
+                  "adaptive: sparse fits of more returns go to the MESE (0: max(1, m - 2); the "
+                  "range node's adaptive_max_sparse_returns)")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str();
   cmd->add_flag("--no-shot-noise", a->no_shot_noise, "turn the sensor's shot noise off");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");

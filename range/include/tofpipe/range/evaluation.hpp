@@ -43,6 +43,9 @@ struct EvaluationOptions {
   double noise_sigma = 0;
   /// A return counts if its weight ≥ this × the strongest (BatchParams::relative_threshold).
   float relative_threshold = 0.1f;
+  /// adaptive: sparse fits of more returns go to the MESE
+  /// (RangeConfig::adaptive_max_sparse_returns; 0: max(1, m − 2), as the range node's default).
+  std::uint32_t adaptive_max_sparse_returns = 0;
   std::function<void(std::string_view)> progress;  ///< one line per stage (may be empty)
 };
 
@@ -78,9 +81,10 @@ struct EvaluationResult {
   std::string scene;
   std::uint32_t width = 0, height = 0, m = 0, frames = 0, takes = 0;
   double base_frequency_hz = 0;
-  double noise_sigma = 0;               ///< what adaptive / two_frequency used
-  std::uint64_t scene_pixels = 0;       ///< per frame
-  std::uint64_t multipath_pixels = 0;   ///< per frame
+  double noise_sigma = 0;                         ///< what adaptive / two_frequency used
+  std::uint32_t adaptive_max_sparse_returns = 0;  ///< what adaptive used (≥ 1)
+  std::uint64_t scene_pixels = 0;                 ///< per frame
+  std::uint64_t multipath_pixels = 0;             ///< per frame
   double calibration_residual_rad = 0;  ///< RMS phase of b_1 after calibration, first frame's
                                         ///< single-return pixels (0 if none)
   std::vector<MethodEvaluation> methods;
