@@ -20,6 +20,23 @@ constexpr std::uint8_t code(PixelStatus s) {
 
 }  // namespace
 
+namespace {
+
+/// Band b of `bands` of the frame (BandPool's row split): rows [y0, y1), pixels [first, last).
+struct BandRows {
+  std::uint32_t y0, y1;
+  std::size_t first, last;
+  std::size_t count() const noexcept { return last - first; }
+};
+
+BandRows band_rows(const MomentPlan& plan, std::uint32_t band, std::uint32_t bands) noexcept {
+  const std::uint32_t y0 = BandPool::band_begin(plan.height, band, bands);
+  const std::uint32_t y1 = BandPool::band_begin(plan.height, band + 1, bands);
+  return {y0, y1, std::size_t(y0) * plan.width, std::size_t(y1) * plan.width};
+}
+
+}  // namespace
+
 void CalibrationPipeline::prepare(const CalibrationConfig& config, CalibrationTable table,
                                   std::span<const msgs::QuadSettings> quads, std::uint32_t width,
                                   std::uint32_t height) {
@@ -139,8 +156,7 @@ void CalibrationPipeline::run_bands(BandPool::Task task) noexcept {
 
 void CalibrationPipeline::demodulate_band(std::uint32_t band, std::uint32_t bands) noexcept {
   const MomentPlan& p = demodulator_.plan();
-  const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
-  const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
+  const auto [y0, y1, first, last] = band_rows(p, band, bands);
   demodulator_.demodulate_pixels(*raw_, takes_[collected_], first, last);
   if (collected_ + 1 == config_.takes) {
     band_votes_[band] = {};
@@ -207,11 +223,10 @@ void CalibrationPipeline::calibrate(msgs::MomentFrame& out) noexcept {
 void CalibrationPipeline::calibrate_band(std::uint32_t band, std::uint32_t bands) noexcept {
   const MomentPlan& p = demodulator_.plan();
   const std::size_t n = p.pixel_count();
-  const std::uint32_t y0 = BandPool::band_begin(p.height, band, bands);
-  const std::uint32_t y1 = BandPool::band_begin(p.height, band + 1, bands);
+  const BandRows rows = band_rows(p, band, bands);
+  const auto [y0, y1, first, last] = rows;
   // Every pointer below starts at the band's first pixel; the loops run over its `count` pixels.
-  const std::size_t first = std::size_t(y0) * p.width;
-  const std::size_t count = std::size_t(y1 - y0) * p.width;
+  const std::size_t count = rows.count();
   const bool estimated = config_.b0 == B0Mode::estimated;
   const bool all_rejected = all_rejected_;
   if (config_.takes == 1)
@@ -316,10 +331,9 @@ void CalibrationPipeline::calibrate_band(std::uint32_t band, std::uint32_t bands
 void CalibrationPipeline::finish_band(std::uint32_t band, std::uint32_t bands) noexcept {
   const MomentPlan& p = demodulator_.plan();
   const std::size_t n = p.pixel_count();
-  const std::uint32_t y0 = BandPool::band_begin(p.height, band, bands);
-  const std::uint32_t y1 = BandPool::band_begin(p.height, band + 1, bands);
-  const std::size_t first = std::size_t(y0) * p.width;
-  const std::size_t count = std::size_t(y1 - y0) * p.width;
+  const BandRows rows = band_rows(p, band, bands);
+  const auto [y0, y1, first, last] = rows;
+  const std::size_t count = rows.count();
   const bool estimated = config_.b0 == B0Mode::estimated;
   float* re_planes = out_->moments_re.data();
   float* im_planes = out_->moments_im.data();
@@ -369,8 +383,7 @@ void CalibrationPipeline::bias_band(std::uint32_t band, std::uint32_t bands) noe
   float* re = out_->moments_re.data();
   float* im = out_->moments_im.data();
   std::uint8_t* status = status_.data();
-  const std::size_t first = std::size_t(BandPool::band_begin(p.height, band, bands)) * p.width;
-  const std::size_t last = std::size_t(BandPool::band_begin(p.height, band + 1, bands)) * p.width;
+  const auto [y0, y1, first, last] = band_rows(p, band, bands);
   // Steps 5–6: estimate b_0, no-signal test, biasing of 16 consecutive pixels at a time: the
   // block is loaded from the planes as it is (vector copies), the lanes of eligible pixels are
   // biased, and the block is written back whole (fast_bias_lanes leaves the other lanes as
