@@ -43,8 +43,10 @@ void screen_one_return(const std::array<std::span<const float>, kMaxSize>& re,
       p_norm2s[i] = p_norm2;
       model_ok[i] = model.status == PixelStatus::ok ? 1.0f : 0.0f;
     }
-    std::array<const float*, M + 1> r, q;
-    for (int j = 0; j <= M; ++j) {
+    // im[0] may be empty (BatchSolver passes none): no pointer into it is formed.
+    std::array<const float*, M + 1> r{}, q{};
+    r[0] = re[0].data() + begin;
+    for (int j = 1; j <= M; ++j) {
       r[j] = re[j].data() + begin;
       q[j] = im[j].data() + begin;
     }

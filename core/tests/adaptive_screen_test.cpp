@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -136,6 +138,67 @@ TEST(AdaptiveScreen, NeverSendsAPixelSelectModelWouldKeep) {
           }
         }
       }
+    }
+  }
+}
+
+TEST(AdaptiveScreen, DecisionsDoNotDependOnTheSpanAndBadPixelsAreNeverScreened) {
+  // The K_max = 1 screen runs in chunks of 64 pixels (its vectorised loop): a pixel's decision
+  // must not depend on where the span starts or ends (spans of 1, 63 / 64 / 65-pixel splits), with
+  // im[0] empty as BatchSolver passes it; non-finite, non-positive or overflowing pixels are
+  // never screened.
+  std::mt19937 rng(9);
+  const float kNaN = std::numeric_limits<float>::quiet_NaN();
+  const float kInf = std::numeric_limits<float>::infinity();
+  for (int m = 2; m <= 4; ++m) {
+    const int count = 129;
+    std::vector<std::vector<Cf>> pixels;
+    for (int p = 0; p < count; ++p) pixels.push_back(make_pixel(m, p, rng, 1e-3, true));
+    const std::vector<int> bad = {5, 63, 64, 65, 100, 128};
+    pixels[5][1] = Cf(kNaN, 0.0f);
+    pixels[63][m] = Cf(0.0f, kInf);
+    pixels[64][0] = Cf(-1.0f, 0.0f);
+    pixels[65][0] = Cf(0.0f, 0.0f);
+    for (int j = 0; j <= m; ++j) pixels[100][j] *= 1e30f;  // |b_j|² overflows
+    pixels[128][0] = Cf(kInf, 0.0f);
+    std::array<std::vector<float>, kMaxSize> re, im;
+    std::array<std::span<const float>, kMaxSize> rs{}, is{};
+    for (int j = 0; j <= m; ++j) {
+      for (const auto& px : pixels) {
+        re[j].push_back(px[j].real());
+        if (j > 0) im[j].push_back(px[j].imag());
+      }
+      rs[j] = re[j];
+      is[j] = im[j];  // is[0] stays empty
+    }
+    std::vector<MeseModel<float>> models(count);
+    for (int p = 0; p < count; ++p) models[p] = mese_prepare<float>(pixels[p]);
+    const AdaptiveScreenOptions options{.m = m, .max_sparse_returns = 1, .noise_sigma = 1e-3f};
+    std::vector<std::uint8_t> whole(count, 7);
+    ASSERT_TRUE(adaptive_screen(options, rs, is, models, whole));
+    int screened = 0;
+    for (int p = 0; p < count; ++p) {
+      ASSERT_LE(whole[p], 1) << p;
+      screened += whole[p];
+    }
+    EXPECT_GT(screened, count / 4) << "m " << m;  // the smooth / tail kinds
+    for (int p : bad) EXPECT_EQ(whole[p], 0) << "m " << m << " pixel " << p;
+    auto screen_part = [&](int begin, int size) {
+      std::array<std::span<const float>, kMaxSize> r{}, i{};
+      for (int j = 0; j <= m; ++j) {
+        r[j] = rs[j].subspan(begin, size);
+        if (j > 0) i[j] = is[j].subspan(begin, size);
+      }
+      std::vector<std::uint8_t> out(size, 7);
+      EXPECT_TRUE(adaptive_screen(
+          options, r, i, std::span<const MeseModel<float>>(models).subspan(begin, size), out));
+      return out;
+    };
+    for (int p = 0; p < count; ++p) EXPECT_EQ(screen_part(p, 1)[0], whole[p]) << p;
+    for (int split : {63, 64, 65}) {
+      const auto head = screen_part(0, split), tail = screen_part(split, count - split);
+      for (int p = 0; p < count; ++p)
+        EXPECT_EQ(p < split ? head[p] : tail[p - split], whole[p]) << split << " " << p;
     }
   }
 }
