@@ -557,7 +557,7 @@ void sample_lanes(std::span<const MeseModel<float>> models, const std::size_t* i
     return v;
   };
   for (int g = 0; g <= half; ++g) {
-    V p = lsc[1] * 0.0f, q = p;
+    V p{}, q{};  // +0, as sample_pixel's T p = 0 (so an exact-zero D' keeps its sign)
     for (int l = 1; l <= M; ++l) {
       p += lsc[l] * cos_t[(l - 1) * g_count + g];
       q += lcc[l] * sin_t[(l - 1) * g_count + g];
@@ -575,10 +575,10 @@ void sample_lanes(std::span<const MeseModel<float>> models, const std::size_t* i
   V left = load(row(-1));
   V centre = load(row(0));
   for (int w = 0; w < kWords32; ++w) {
-    U word = lcc[1] < lcc[1];  // all 0; a register accumulator (not bits[w] in memory)
+    U word{};  // a register accumulator (not bits[w] in memory)
     for (int g = 32 * w; g < std::min(32 * w + 32, g_count); ++g) {
       const V right = load(row(g + 1));
-      const V zero = centre * 0.0f;
+      const V zero{};  // a literal 0 as sample_pixel compares with (also for ±inf samples)
       const U negative = centre < zero;
       const U crossing = negative & (right >= zero);
       const U rising = negative & (centre >= left) & (centre >= right);
@@ -710,9 +710,8 @@ void fast_search(const MeseModel<T>& model, const MeseRangeOptions& options,
   finish_peaks(model, options, peaks, lanes, result);
 }
 
-/// Pixel grids sampled 16 at a time in SIMD lanes up to this order: BM_MeseBatchPair (prepare +
-/// search, 4096 px, old per-pixel sampling → lanes, alternating runs) m = 3: 0.64–0.81 → 0.49–0.60
-/// ms, m = 4: 0.72–0.94 → 0.64–0.71 ms, m = 8: 1.30–1.69 → 1.62–1.83 ms. From G = 16M ≳ 80 grid
+/// Pixel grids sampled 16 at a time in SIMD lanes up to this order (numbers: docs/core-methods.md).
+/// Sampling m = 8 in lanes too made BM_MeseBatchPair/8 ≈ 20 % slower: from G = 16M ≳ 80 grid
 /// points the per-pixel loops fill whole vectors themselves, and the lanes' 16-lane compares over
 /// every grid point cost more than they save.
 inline constexpr int kMaxLaneSampledOrder = 4;
