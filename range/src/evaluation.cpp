@@ -185,6 +185,10 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
   result.width = width;
   result.height = height;
   result.m = m;
+  if (options.adaptive_max_sparse_returns > m)
+    throw std::invalid_argument("evaluate: adaptive_max_sparse_returns (--max-sparse-returns) = " +
+                                std::to_string(options.adaptive_max_sparse_returns) +
+                                " exceeds m = " + std::to_string(m));
   result.frames = options.frames;
   result.takes = camera.capture.takes;
   result.base_frequency_hz = f;
@@ -221,10 +225,6 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     truths.erase(truths.begin());
   }
   result.noise_sigma = sigma;
-  // BatchParams' rule for 0 (core/src/batch.cpp): max(1, m − 2).
-  result.adaptive_max_sparse_returns = options.adaptive_max_sparse_returns != 0
-                                           ? options.adaptive_max_sparse_returns
-                                           : std::uint32_t(std::max(1, int(m) - 2));
 
   // Calibration residual: phase of b_1 against the truth's single-return pixels.
   {
@@ -267,6 +267,8 @@ EvaluationResult evaluate(const EvaluationOptions& options) {
     }
     RangePipeline pipeline;
     pipeline.prepare(config, width, height, m, f);
+    if (method == core::Method::adaptive)
+      result.adaptive_max_sparse_returns = pipeline.adaptive_max_sparse_returns();
     Accumulator all, multi;
     double seconds = 0, cpu_seconds = 0;
     double share_error = 0, share_estimate = 0, share_truth = 0;

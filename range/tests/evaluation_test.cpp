@@ -98,7 +98,14 @@ TEST(RangeEvaluation, AtM4TheLiveSettingKeepsAdaptiveWithinTenPercentOfTheBest) 
     EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 1.10 * best) << scene;
     EXPECT_LT(of(r, core::Method::adaptive).all.mae_m, 0.02) << scene;
   }
-  // 0 resolves to max(1, m − 2), reported as used.
+  // More sparse returns than m is a usage error naming the option.
+  try {
+    run("corner_range.yaml", 3, 23e6, 5, {core::Method::adaptive});
+    ADD_FAILURE() << "K_max 5 at m = 3 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-sparse-returns"), std::string::npos) << e.what();
+  }
+  // 0 resolves to max(1, m − 2): the solver's value is reported.
   EXPECT_EQ(
       run("corner_range.yaml", 4, 16e6, 0, {core::Method::adaptive}).adaptive_max_sparse_returns,
       2u);

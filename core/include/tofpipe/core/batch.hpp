@@ -176,6 +176,9 @@ class BatchSolver {
   std::size_t pixel_count(const MomentSpans& moments) const noexcept;
 
   const BatchParams& params() const noexcept { return params_; }
+  /// adaptive: the K_max in use (params().adaptive_max_sparse_returns, 0 resolved to max(1, m −
+  /// 2)).
+  int max_sparse_returns() const noexcept { return max_sparse_returns_; }
   bool prepared() const noexcept { return prepared_; }
 
  private:

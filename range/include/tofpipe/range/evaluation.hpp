@@ -81,10 +81,11 @@ struct EvaluationResult {
   std::string scene;
   std::uint32_t width = 0, height = 0, m = 0, frames = 0, takes = 0;
   double base_frequency_hz = 0;
-  double noise_sigma = 0;                         ///< what adaptive / two_frequency used
-  std::uint32_t adaptive_max_sparse_returns = 0;  ///< what adaptive used (≥ 1)
-  std::uint64_t scene_pixels = 0;                 ///< per frame
-  std::uint64_t multipath_pixels = 0;             ///< per frame
+  double noise_sigma = 0;  ///< what adaptive / two_frequency used
+  /// the K_max adaptive used (the solver's, ≥ 1); 0 when adaptive was not evaluated
+  std::uint32_t adaptive_max_sparse_returns = 0;
+  std::uint64_t scene_pixels = 0;       ///< per frame
+  std::uint64_t multipath_pixels = 0;   ///< per frame
   double calibration_residual_rad = 0;  ///< RMS phase of b_1 after calibration, first frame's
                                         ///< single-return pixels (0 if none)
   std::vector<MethodEvaluation> methods;

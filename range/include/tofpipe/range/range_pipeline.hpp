@@ -105,6 +105,10 @@ class RangePipeline {
                msgs::PointCloud* cloud) noexcept;
 
   const RangeConfig& config() const noexcept { return config_; }
+  /// adaptive: the K_max the solver uses (adaptive_max_sparse_returns, 0 resolved).
+  std::uint32_t adaptive_max_sparse_returns() const noexcept {
+    return std::uint32_t(solver_.max_sparse_returns());
+  }
   const RangeStatistics& last_statistics() const noexcept { return statistics_; }
   std::uint32_t width() const noexcept { return width_; }
   std::uint32_t height() const noexcept { return height_; }
