@@ -47,7 +47,10 @@ nodes:
       every_n: $(arg every_n)
       formats: $(arg formats)
     restart: on-failure
-    scheduling: $(arg writer_scheduling)  # a sink off the latency path: its encoder bursts run on idle cores
+    # A sink off the latency path: its encoder bursts run on idle cores (SCHED_IDLE), or at nice 10
+    # under writer_scheduling:=normal.
+    scheduling: $(arg writer_scheduling)
+    nice: 10
   - name: monitor
     type: monitor
     params:

@@ -8,9 +8,9 @@
 // Priority: the workers may run at a lower priority (SCHED_IDLE, or a nice value; both per thread
 // on Linux): the sim stands in for a camera, which costs the host no CPU, so its rendering should
 // yield the cores to calibration and range instead of delaying their frames (p99 latency). A nice
-// worker still takes its weighted share of a contended core (nice 10: ≈ 10 %); a SCHED_IDLE one
-// runs only while no normal thread wants the core, and each worker has two frame periods per
-// frame. Frames are stamped at publish by the main thread, which keeps its priority, so the render
+// worker still takes its weighted share of a contended core (nice 10: weight 110 against 1024, ≈ 10
+// %); a SCHED_IDLE one has weight 3 (≈ 0.3 %), i.e. it runs on otherwise idle cores, and with N
+// workers each has N frame periods per frame. Frames are stamped at publish by the main thread, which keeps its priority, so the render
 // time is not latency.
 //
 // Protocol (all under one mutex): the main thread assign()s a job to an idle worker, later
@@ -24,6 +24,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -57,6 +58,12 @@ class FrameWorkers {
   FrameWorkers& operator=(const FrameWorkers&) = delete;
 
   std::size_t size() const noexcept { return slots_.size(); }
+
+  /// True once a worker asked for SCHED_IDLE and the kernel refused (it then runs at `nice`).
+  /// Known only after the workers started, e.g. after the first wait().
+  bool idle_scheduling_refused() const noexcept {
+    return idle_refused_.load(std::memory_order_relaxed);
+  }
 
   /// Gives worker `w` (idle or done) a job.
   void assign(std::size_t w, std::function<void()> job) {
@@ -95,7 +102,8 @@ class FrameWorkers {
     if (nice_ != 0) (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice_);
     if (idle_scheduling_) {
       const sched_param param{};  // SCHED_IDLE takes priority 0
-      (void)pthread_setschedparam(pthread_self(), SCHED_IDLE, &param);
+      if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &param) != 0)
+        idle_refused_.store(true, std::memory_order_relaxed);  // runs at `nice` instead
     }
     while (true) {
       std::function<void()> job;
@@ -129,6 +137,7 @@ class FrameWorkers {
   bool stop_ = false;
   int nice_ = 0;
   bool idle_scheduling_ = false;
+  std::atomic<bool> idle_refused_{false};
 };
 
 }  // namespace tofpipe::nodes

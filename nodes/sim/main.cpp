@@ -230,9 +230,10 @@ int run(Node& node) {
   std::uint64_t dropped = 0;     // frames lost to loan failures (the pool is exhausted)
   std::uint64_t next_index = 0;  // the next frame index to hand to a worker
   const bool idle_workers = worker_scheduling == "idle";
+  bool idle_warned = false;
   tofpipe::nodes::FrameWorkers workers(n, static_cast<int>(worker_nice), idle_workers);
   if (idle_workers)
-    node.log().info("{} frame workers under SCHED_IDLE", n);
+    node.log().info("{} frame workers, asking for SCHED_IDLE", n);
   else
     node.log().info("{} frame workers at nice {}", n, worker_nice);
 
@@ -290,6 +291,11 @@ int run(Node& node) {
         tofpipe::runtime::request_shutdown();
       }
       return;
+    }
+    if (idle_workers && !idle_warned && workers.idle_scheduling_refused()) {
+      idle_warned = true;
+      node.log().warn("the kernel refused SCHED_IDLE for the frame workers: they run at nice {}",
+                      worker_nice);
     }
     if (!error.empty()) {
       throw std::runtime_error("sim: frame " + std::to_string(slot_index[w]) + ": " + error);

@@ -81,7 +81,11 @@ ChildProcess spawn_child(const std::vector<std::string>& argv,
     if (nice != 0) (void)::setpriority(PRIO_PROCESS, 0, nice);
     if (idle_scheduling) {
       const sched_param param{};  // SCHED_IDLE takes priority 0
-      (void)::sched_setscheduler(0, SCHED_IDLE, &param);
+      if (::sched_setscheduler(0, SCHED_IDLE, &param) != 0) {
+        // After fork only async-signal-safe calls: write(2), tagged by the supervisor.
+        const char msg[] = "launch: the kernel refused SCHED_IDLE; running at the normal policy\n";
+        [[maybe_unused]] auto n = ::write(STDERR_FILENO, msg, sizeof msg - 1);
+      }
     }
     ::execve(args[0], args.data(), env.data());
     const char msg[] = "exec failed\n";
