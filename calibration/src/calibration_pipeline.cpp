@@ -18,10 +18,6 @@ constexpr std::uint8_t code(PixelStatus s) {
   return std::uint8_t(s);
 }
 
-}  // namespace
-
-namespace {
-
 /// Band b of `bands` of the frame (BandPool's row split): rows [y0, y1), pixels [first, last).
 struct BandRows {
   std::uint32_t y0, y1;
