@@ -10,8 +10,8 @@
 // yield the cores to calibration and range instead of delaying their frames (p99 latency). A nice
 // worker still takes its weighted share of a contended core (nice 10: weight 110 against 1024, ≈ 10
 // %); a SCHED_IDLE one has weight 3 (≈ 0.3 %), i.e. it runs on otherwise idle cores, and with N
-// workers each has N frame periods per frame. Frames are stamped at publish by the main thread, which keeps its priority, so the render
-// time is not latency.
+// workers each has N frame periods per frame. Frames are stamped at publish by the main thread,
+// which keeps its priority, so the render time is not latency.
 //
 // Protocol (all under one mutex): the main thread assign()s a job to an idle worker, later
 // wait()s for it to be done, reads/publishes the messages, and assigns the next job. A worker
