@@ -330,7 +330,7 @@ TEST(CalibrationPipeline, TheWholeFrameIsTheSameBitsForAnyNumberOfBands) {
     for (std::size_t p : {6 * w - 1, 6 * w + 2, 8 * w, 3 * w + 7})
       scene.gain[p][0] *= 0.3;  // b_0 reads 30 % of the truth: indefinite (Prop. 1)
     for (const std::uint32_t takes : {1u, 4u})
-      for (const float sigma : {0.0f, 0.6f})
+      for (const float sigma : {0.0f, 0.6f, 2.0f})  // 2 px: a halo (6 rows) over 1 band
         for (const bool bias : {true, false}) {
           std::vector<Output> outputs;
           std::vector<FrameStatistics> statistics;
@@ -363,8 +363,10 @@ TEST(CalibrationPipeline, TheWholeFrameIsTheSameBitsForAnyNumberOfBands) {
           for (std::size_t p = 0; p < n; ++p) ++counts.at(a.status[p]);
           EXPECT_EQ(counts, statistics[0].status_counts) << what;
           EXPECT_EQ(statistics[0].count(PixelStatus::saturated), 3u) << what;
-          // The band-parallel biasing really ran (an estimated b_0 is never indefinite).
-          if (bias || b0 == B0Mode::measured) {
+          // The band-parallel biasing really ran (an estimated b_0 is never indefinite; a 2 px
+          // smoothing averages the four indefinite pixels with their positive-definite neighbours,
+          // so in the measured-b_0 runs it may leave none to bias).
+          if ((bias || b0 == B0Mode::measured) && (sigma < 1.0f || b0 == B0Mode::estimated)) {
             EXPECT_GT(
                 statistics[0].count(bias ? PixelStatus::biased : PixelStatus::invalid_measurement),
                 0u)
