@@ -18,9 +18,9 @@ inline bool finite(float x) noexcept {
   return std::abs(x) <= std::numeric_limits<float>::max();
 }
 
-/// The screen for K_max = 1 (n = 2, the acceptance configuration m = 3): the same arithmetic as
-/// the general loop below, in the same order, without branches, so that GCC vectorizes it over
-/// pixels (the general loop stays scalar: its Levinson branch for n > 2 and the early outs).
+/// The screen for K_max = 1 (n = 2; the live setting): the gap test with L = b₀ − |b₁| (λ_min of
+/// the 2×2 section) and the one-Dirac residual floor, without branches, so that GCC vectorizes it
+/// over pixels. K_max ≥ 2 takes the scalar loop in adaptive_screen (a Levinson run per pixel).
 template <int M>
 void screen_one_return(const std::array<std::span<const float>, kMaxSize>& re,
                        const std::array<std::span<const float>, kMaxSize>& im,
@@ -61,10 +61,14 @@ void screen_one_return(const std::array<std::span<const float>, kMaxSize>& re,
       const float sigma = std::max(given, 100.0f * eps * scale);
       const bool signal = (model_ok[i] > 0.0f) & (p0 > 0.0f) & (b0 > 0.0f) & finite(scale) &
                           (b0 > 1.001f * no_signal_factor * sigma);
+      // U: the Rayleigh quotient of B at q = B⁻¹e₀, q*Bq / q*q = q₀ / ‖q‖² ≥ λ_min(B), written
+      // with the MESE's dimensionless p = b₀q (‖q‖² of a ×1e30 pixel underflows in float).
       const float lower = b0 - std::sqrt(a2[1]);
       const float upper = b0 * (p0 / p_norm2s[i]);
       const float needed = 1.001f * gap_per_sigma * sigma + 1e-5f * scale;
       const bool gap = finite(lower) & finite(upper) & (lower - upper > needed);
+      // One Dirac: min over w ≥ 0, φ of Σ|b_j − w e^{ijφ}|² = Σ|b_j|² − max_φ(Re P(φ))²/m,
+      // P(φ) = Σ b_j e^{−ijφ}, and |P| ≤ Σ|b_j|.
       float sum = 0, sum2 = 0;
       for (int j = 1; j <= M; ++j) {
         sum2 += a2[j];
@@ -113,20 +117,34 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
   if (k_max == 1) {
     const auto args = std::tuple(std::cref(re), std::cref(im), models, to_mese, given,
                                  options.no_signal_factor, gap_per_sigma, tau_per_sigma2);
-    switch (m) {
+    switch (m) {  // 2 ≤ m ≤ kMaxOrder here
       case 2:
         std::apply(screen_one_return<2>, args);
-        return true;
+        break;
       case 3:
         std::apply(screen_one_return<3>, args);
-        return true;
+        break;
       case 4:
         std::apply(screen_one_return<4>, args);
-        return true;
+        break;
+      case 5:
+        std::apply(screen_one_return<5>, args);
+        break;
+      case 6:
+        std::apply(screen_one_return<6>, args);
+        break;
+      case 7:
+        std::apply(screen_one_return<7>, args);
+        break;
       default:
-        break;  // the general loop
+        std::apply(screen_one_return<8>, args);
+        break;
     }
+    return true;
   }
+  static_assert(kMaxOrder == 8);
+
+  // K_max ≥ 2 (n ≥ 3): L from the trace of B_n⁻¹.
 
   for (std::size_t p = 0; p < count; ++p) {
     std::uint8_t decided = 0;
@@ -145,19 +163,15 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
       const float sigma = std::max(given, 100.0f * eps * scale);
       if (std::isfinite(scale) && b0 > 1.001f * options.no_signal_factor * sigma) {
         float lower = -std::numeric_limits<float>::infinity();
-        if (n == 2) {
-          lower = b0 - magnitude(1);
-        } else {
-          std::array<Complex<float>, kMaxSize> b{};
-          b[0] = Complex<float>(b0, 0.0f);
-          for (int j = 1; j < n; ++j) b[j] = Complex<float>(re[j][p], im[j][p]);
-          const Levinson<float> lev =
-              levinson_shifted<float>(std::span<const Complex<float>>(b.data(), n), 0.0f);
-          if (lev.positive_definite) {
-            float trace = 0;  // tr(B_n⁻¹) = Σ_k ‖a_k‖² / E_k
-            for (int k = 0; k < n; ++k) trace += lev.predictor_norm2[k] / lev.prediction_error[k];
-            if (trace > 0.0f && std::isfinite(trace)) lower = 1.0f / trace;
-          }
+        std::array<Complex<float>, kMaxSize> b{};
+        b[0] = Complex<float>(b0, 0.0f);
+        for (int j = 1; j < n; ++j) b[j] = Complex<float>(re[j][p], im[j][p]);
+        const Levinson<float> lev =
+            levinson_shifted<float>(std::span<const Complex<float>>(b.data(), n), 0.0f);
+        if (lev.positive_definite) {
+          float trace = 0;  // tr(B_n⁻¹) = Σ_k ‖a_k‖² / E_k
+          for (int k = 0; k < n; ++k) trace += lev.predictor_norm2[k] / lev.prediction_error[k];
+          if (trace > 0.0f && std::isfinite(trace)) lower = 1.0f / trace;
         }
         // U: the Rayleigh quotient of B at q = B⁻¹e₀, q*Bq / q*q = q₀ / ‖q‖² ≥ λ_min(B)
         // (≤ E_m = 1/q₀, the prediction error, since q₀² ≤ ‖q‖²).
@@ -170,19 +184,6 @@ bool adaptive_screen(const AdaptiveScreenOptions& options,
         // select_model's own residual (≈ 100 ε relative to ‖B‖ ≤ scale).
         const float needed = 1.001f * gap_per_sigma * sigma + 1e-5f * scale;
         decided = std::isfinite(lower) && std::isfinite(upper) && lower - upper > needed;
-        if (!decided && k_max == 1) {
-          // One Dirac: min over w ≥ 0, φ of Σ|b_j − w e^{ijφ}|² = Σ|b_j|² − max_φ(Re P(φ))²/m,
-          // P(φ) = Σ b_j e^{−ijφ}, and |P| ≤ Σ|b_j|.
-          float sum = 0, sum2 = 0;
-          for (int j = 1; j <= m; ++j) {
-            const float a2 = re[j][p] * re[j][p] + im[j][p] * im[j][p];
-            sum2 += a2;
-            sum += std::sqrt(a2);
-          }
-          const float residual_floor = sum2 - sum * sum / float(m);
-          decided =
-              residual_floor > 1.001f * tau_per_sigma2 * sigma * sigma + 1e-6f * scale * scale;
-        }
       }
     }
     to_mese[p] = decided;
